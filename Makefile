@@ -1,0 +1,36 @@
+# sphlab: `make run` starts the whole service on one machine, `make test` runs every test.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+export NUMBA_THREADING_LAYER ?= workqueue
+
+.PHONY: venv frontend browser run test test-core clean
+
+$(BIN)/activate: requirements.lock pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -r requirements.lock
+	$(BIN)/pip install -q --no-deps -e .
+	touch $(BIN)/activate
+
+venv: $(BIN)/activate
+
+frontend: venv
+	@if [ -f frontend/package.json ]; then cd frontend && npm ci --no-audit --no-fund && npm run build; fi
+
+browser:
+	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+
+run: venv frontend
+	$(BIN)/python -m sphapi.launcher
+
+test: venv frontend browser
+	$(BIN)/python -m pytest -q
+
+test-core: venv
+	$(BIN)/python -m pytest -q tests/core
+
+clean:
+	rm -rf $(VENV) .numba_cache var frontend/dist frontend/node_modules

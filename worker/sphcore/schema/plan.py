@@ -1,0 +1,190 @@
+"""The physics plan: which effects a scenario switches on (pure Python, no numba).
+
+The plan is the compile-time key of the hot loop: two scenarios with the same plan run the same
+generated, cached machine code.  Everything a scene does not need is absent from the plan, so it is
+neither compiled, nor allocated, nor written.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+
+from pydantic import BaseModel, ConfigDict
+
+from .scenario import Scenario
+
+#: fields every run writes, and the extra ones each effect adds
+BASE_FIELDS = (
+    "position",
+    "velocity",
+    "density",
+    "pressure",
+    "internal_energy",
+    "smoothing_length",
+    "mass",
+    "material_id",
+    "sound_speed",
+)
+
+
+class Plan(BaseModel):
+    """The effect set of a scene (frozen; ``key`` names its generated module)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    dim: int
+    kernel: str
+    eos: tuple[str, ...]
+    strength: bool
+    plasticity: bool
+    fracture: bool
+    artificial_viscosity: bool
+    balsara: bool
+    artificial_stress: bool
+    xsph: bool
+    gravity: bool
+    density: str
+    variable_h: bool
+    velocity_gradient_correction: bool
+    walls: bool
+    kinematic: bool
+    periodic: bool
+    integrator: str
+
+    @property
+    def key(self) -> str:
+        """Short hash of the plan (names the generated module and the cache entry)."""
+        return hashlib.sha256(json.dumps(self.model_dump(), sort_keys=True).encode()).hexdigest()[:16]
+
+    @property
+    def needs_velocity_gradient(self) -> bool:
+        return self.strength or self.balsara or self.velocity_gradient_correction
+
+    def effects(self) -> list[str]:
+        """Human-readable names of the effects this scene switches on."""
+        out = [f"{self.dim}D SPH ({self.kernel})", "EOS: " + ", ".join(self.eos)]
+        flags = [
+            ("strength", "deviatoric stress (Hooke + Jaumann)"),
+            ("plasticity", "von Mises plasticity"),
+            ("fracture", "Grady-Kipp fracture (Weibull flaws)"),
+            ("artificial_viscosity", "Monaghan artificial viscosity"),
+            ("balsara", "Balsara switch"),
+            ("artificial_stress", "artificial stress (Monaghan/Gray)"),
+            ("xsph", "XSPH"),
+            ("gravity", "uniform gravity"),
+            ("variable_h", "variable smoothing length"),
+            ("velocity_gradient_correction", "corrected velocity gradient"),
+            ("walls", "rigid walls"),
+            ("kinematic", "kinematic particle sets"),
+            ("periodic", "periodic boundary"),
+        ]
+        out += [text for name, text in flags if getattr(self, name)]
+        out.append(f"density: {self.density}")
+        out.append(f"integrator: {self.integrator}")
+        return out
+
+    def fields(self) -> tuple[str, ...]:
+        """Snapshot fields this plan has."""
+        extra = []
+        if self.strength:
+            extra.append("deviatoric_stress")
+        if self.plasticity:
+            extra.append("plastic_strain")
+        if self.fracture:
+            extra.append("damage")
+        return BASE_FIELDS + tuple(extra)
+
+
+def resolve_plan(sc: Scenario) -> Plan:
+    """Derive the effect set from a validated scenario."""
+    mats = sc.materials.values()
+    used = {b.material for b in sc.bodies}
+    mats = [m for k, m in sc.materials.items() if k in used]
+    ph = sc.physics
+    return Plan(
+        dim=sc.dim,
+        kernel=sc.resolution.kernel,
+        eos=tuple(sorted({m.eos.kind for m in mats})),
+        strength=any(m.strength.kind != "none" for m in mats),
+        plasticity=any(m.strength.kind == "von_mises" for m in mats),
+        fracture=any(m.fracture.kind != "none" for m in mats),
+        artificial_viscosity=ph.artificial_viscosity.kind != "none",
+        balsara=ph.artificial_viscosity.kind != "none" and ph.artificial_viscosity.balsara,
+        artificial_stress=ph.artificial_stress.kind != "none",
+        xsph=ph.xsph.kind != "none",
+        gravity=ph.gravity.kind != "none",
+        density=ph.density,
+        variable_h=sc.resolution.variable_h,
+        velocity_gradient_correction=ph.velocity_gradient_correction,
+        walls=bool(sc.boundaries.walls),
+        kinematic=any(b.motion == "kinematic" for b in sc.bodies),
+        periodic=sc.boundaries.periodic_x is not None,
+        integrator=sc.integrator.scheme,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+def _shape_measure(shape, dim: int) -> float:
+    """Length, area or volume of a shape [m^dim]."""
+    k = shape.kind
+    if k == "box":
+        return math.prod(hi - lo for lo, hi in zip(shape.min, shape.max))
+    if k == "sphere":
+        r = shape.radius
+        return {1: 2 * r, 2: math.pi * r * r, 3: 4.0 / 3.0 * math.pi * r**3}[dim]
+    if k == "cylinder":
+        return math.pi * shape.radius**2 * shape.length
+    area = math.pi * (shape.outer_radius**2 - shape.inner_radius**2)
+    return area if dim == 2 else area * shape.length
+
+
+def estimate_particles(sc: Scenario) -> int:
+    """Particle count from shape measures and lattice spacings (exact to lattice rounding)."""
+    n = 0.0
+    for b in sc.bodies:
+        dx = b.dx or sc.resolution.dx
+        n += _shape_measure(b.shape, sc.dim) / dx**sc.dim
+    return int(round(n))
+
+
+#: measured cost of one particle-step on one core of the reference machine [s] (docs/performance.md)
+COST_PER_PARTICLE_STEP = {1: 2.0e-7, 2: 6.0e-7, 3: 1.6e-6}
+
+
+def estimate_cost(sc: Scenario) -> dict:
+    """Particles, steps and wall time before running (Courant estimate with c_L plus impact speed)."""
+    n = estimate_particles(sc)
+    h = sc.resolution.h_over_dx * min((b.dx or sc.resolution.dx) for b in sc.bodies)
+    c = 0.0
+    for b in sc.bodies:
+        m = sc.materials[b.material]
+        if m.eos.kind == "ideal_gas":
+            e = b.internal_energy
+            if e is None:
+                e = b.pressure / ((m.eos.gamma - 1.0) * m.density)
+            cb = math.sqrt(m.eos.gamma * (m.eos.gamma - 1.0) * max(e, 0.0))
+        else:
+            cb = m.longitudinal_wave_speed()
+        v = math.sqrt(sum(x * x for x in (b.velocity or [0.0])))
+        c = max(c, cb + 2.0 * v)
+    c = max(c, 1e-12)
+    dt = sc.integrator.fixed_dt or sc.integrator.courant * h / c
+    if sc.integrator.dt_max:
+        dt = min(dt, sc.integrator.dt_max)
+    steps = min(int(math.ceil(sc.time.t_end / dt)), sc.time.max_steps)
+    snaps = int(sc.time.t_end / sc.output.snapshot_interval) + 1
+    plan = resolve_plan(sc)
+    nfields = len(sc.output.fields or plan.fields())
+    bytes_per = 8 if sc.output.precision == "float64" else 4
+    widths = {"position": sc.dim, "velocity": sc.dim, "deviatoric_stress": sc.dim * sc.dim}
+    per_particle = sum(widths.get(f, 1) for f in (sc.output.fields or plan.fields()))
+    return {
+        "particles": n,
+        "steps": steps,
+        "dt_estimate": dt,
+        "snapshots": snaps,
+        "output_bytes": int(n * per_particle * bytes_per * snaps) if nfields else 0,
+        "wall_seconds": n * steps * COST_PER_PARTICLE_STEP[sc.dim],
+    }

@@ -1,0 +1,518 @@
+"""The scenario: the user's contract with sphlab (pydantic v2 only; never imports numba).
+
+A scenario describes one simulation.  Every physics choice is a *slot* with a discriminated union
+(``kind``): EOS, strength, fracture, artificial viscosity, artificial stress, XSPH, gravity.  A slot
+left at ``{"kind": "none"}`` is absent from the compiled loop (see :mod:`sphcore.schema.plan`).
+
+All quantities are SI: metres, seconds, kilograms, pascals, joules per kilogram.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from .materials import LIBRARY, preset
+
+# ---------------------------------------------------------------------------------------------
+# bounded scalar types: every number a user can send has bounds (also the API's input limits)
+Length = Annotated[float, Field(gt=0.0, le=1e7, description="length [m]")]
+Coord = Annotated[float, Field(ge=-1e7, le=1e7, description="coordinate [m]")]
+Speed = Annotated[float, Field(ge=-1e6, le=1e6, description="velocity component [m/s]")]
+Modulus = Annotated[float, Field(gt=0.0, le=1e13, description="modulus [Pa]")]
+Density = Annotated[float, Field(gt=0.0, le=1e6, description="density [kg/m^3]")]
+Stress = Annotated[float, Field(ge=-1e13, le=1e13, description="stress component [Pa]")]
+SpecificEnergy = Annotated[float, Field(ge=0.0, le=1e12, description="specific energy [J/kg]")]
+
+Vector = Annotated[list[Coord], Field(min_length=1, max_length=3)]
+Velocity = Annotated[list[Speed], Field(min_length=1, max_length=3)]
+
+
+class Strict(BaseModel):
+    """Base: unknown fields are errors, NaN/inf are errors."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# EOS slot
+class IdealGas(Strict):
+    """p = (gamma - 1) rho e."""
+
+    kind: Literal["ideal_gas"] = "ideal_gas"
+    gamma: float = Field(1.4, gt=1.0, le=5.0, description="adiabatic index [-]")
+
+
+class LinearEOS(Strict):
+    """p = K (rho/rho0 - 1): the linear (Murnaghan n = 1) solid/liquid EOS."""
+
+    kind: Literal["linear"] = "linear"
+    rho0: Density | None = Field(None, description="reference density [kg/m^3]; default: material density")
+    bulk_modulus: Modulus = Field(description="bulk modulus K [Pa]")
+
+
+class MurnaghanEOS(Strict):
+    """p = (K/n) ((rho/rho0)^n - 1)."""
+
+    kind: Literal["murnaghan"] = "murnaghan"
+    rho0: Density | None = Field(None, description="reference density [kg/m^3]; default: material density")
+    bulk_modulus: Modulus = Field(description="bulk modulus K [Pa]")
+    n: float = Field(4.0, gt=0.0, le=20.0, description="pressure derivative of K [-]")
+
+
+class StiffenedGasEOS(Strict):
+    """p = (gamma - 1) rho e - gamma p_inf (Harlow & Amsden 1971)."""
+
+    kind: Literal["stiffened_gas"] = "stiffened_gas"
+    gamma: float = Field(gt=1.0, le=20.0, description="adiabatic index [-]")
+    p_inf: float = Field(ge=0.0, le=1e12, description="stiffening pressure [Pa]")
+
+
+class TillotsonEOS(Strict):
+    """Tillotson (1962) with compressed, expanded and mixed branches (Melosh 1989 form)."""
+
+    kind: Literal["tillotson"] = "tillotson"
+    rho0: Density | None = Field(None, description="reference density [kg/m^3]; default: material density")
+    A: Modulus = Field(description="Tillotson A (bulk modulus) [Pa]")
+    B: Modulus = Field(description="Tillotson B [Pa]")
+    E0: float = Field(gt=0.0, le=1e12, description="Tillotson E0 [J/kg]")
+    E_iv: float = Field(gt=0.0, le=1e12, description="energy of incipient vaporisation [J/kg]")
+    E_cv: float = Field(gt=0.0, le=1e12, description="energy of complete vaporisation [J/kg]")
+    a: float = Field(gt=0.0, le=10.0, description="Tillotson a [-]")
+    b: float = Field(gt=0.0, le=10.0, description="Tillotson b [-]")
+    alpha: float = Field(gt=0.0, le=100.0, description="Tillotson alpha [-]")
+    beta: float = Field(gt=0.0, le=100.0, description="Tillotson beta [-]")
+    expanded_cold_B: Literal["keep", "zero"] = Field(
+        "keep",
+        description="cold expanded branch (eta<1, E<E_iv): keep B mu^2 (miluphcuda) or set B = 0 (Saito et al. 2008, Spheral)",
+    )
+    rho_limit: float = Field(
+        0.9, ge=0.0, lt=1.0, description="p = 0 below eta = rho/rho0 < rho_limit when E < E_cv [-]"
+    )
+
+    @model_validator(mode="after")
+    def _energies_ordered(self) -> "TillotsonEOS":
+        if not self.E_iv < self.E_cv:
+            raise ValueError("E_iv must be smaller than E_cv")
+        return self
+
+
+EOS = Annotated[
+    Union[IdealGas, LinearEOS, MurnaghanEOS, StiffenedGasEOS, TillotsonEOS], Field(discriminator="kind")
+]
+
+
+# ---------------------------------------------------------------------------------------------
+# strength slot
+class NoStrength(Strict):
+    """A fluid: no deviatoric stress is allocated or integrated."""
+
+    kind: Literal["none"] = "none"
+
+
+class Elastic(Strict):
+    """Hooke's law with the Jaumann rate: dS/dt = 2 mu dev(eps_dot) + W S - S W (Libersky et al. 1993)."""
+
+    kind: Literal["elastic"] = "elastic"
+    shear_modulus: Modulus = Field(description="shear modulus mu [Pa]")
+
+
+class VonMises(Strict):
+    """Elastic-perfectly plastic with the von Mises yield surface sqrt(3 J2) = Y0."""
+
+    kind: Literal["von_mises"] = "von_mises"
+    shear_modulus: Modulus = Field(description="shear modulus mu [Pa]")
+    yield_stress: Modulus = Field(description="yield stress Y0 [Pa]")
+    yield_form: Literal["radial_return", "ba95_square"] = Field(
+        "radial_return",
+        description="f = min(Y0/sqrt(3 J2), 1) (radial return, default) or min(Y0^2/(3 J2), 1) as printed in Benz & Asphaug 1995",
+    )
+
+
+Strength = Annotated[Union[NoStrength, Elastic, VonMises], Field(discriminator="kind")]
+
+
+# ---------------------------------------------------------------------------------------------
+# fracture slot
+class NoFracture(Strict):
+    kind: Literal["none"] = "none"
+
+
+class GradyKipp(Strict):
+    """Grady & Kipp (1980) scalar damage with Weibull flaws, as in Benz & Asphaug (1995)."""
+
+    kind: Literal["grady_kipp"] = "grady_kipp"
+    weibull_k: float = Field(gt=0.0, le=1e80, description="Weibull k [m^-dim] (per volume in 3D, area in 2D, length in 1D)")
+    weibull_m: float = Field(gt=0.0, le=100.0, description="Weibull m [-]")
+    growth_law: Literal["benz_asphaug", "fraction", "cube_root"] = Field(
+        "benz_asphaug",
+        description="d(D^(1/dim))/dt = n_act c_g/R_s (benz_asphaug, miluphcuda), (n_act/n_tot) c_g/R_s (fraction, Spheral), n_act^(1/3) c_g/R_s (cube_root, OpenSPH)",
+    )
+    crack_speed_factor: float = Field(0.4, gt=0.0, le=1.0, description="c_g / c_L [-]")
+    damage_acts_on_shear: bool = Field(True, description="sigma_D = -P_hat I + (1-D) S; false keeps S undamaged")
+
+
+Fracture = Annotated[Union[NoFracture, GradyKipp], Field(discriminator="kind")]
+
+
+# ---------------------------------------------------------------------------------------------
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """Deep-merge ``over`` into ``base``; a slot whose ``kind`` changes is replaced whole."""
+    out = dict(base)
+    for key, value in over.items():
+        old = out.get(key)
+        if isinstance(value, dict) and isinstance(old, dict) and value.get("kind", old.get("kind")) == old.get("kind"):
+            out[key] = _merge(old, value)
+        else:
+            out[key] = value
+    return out
+
+
+class Material(Strict):
+    """A material: a library ``preset`` plus overrides, or a full description."""
+
+    preset: str | None = Field(None, description=f"library material: one of {sorted(LIBRARY)}")
+    description: str = Field("", max_length=500)
+    density: Density = Field(description="reference (initial) density rho0 [kg/m^3]")
+    eos: EOS
+    strength: Strength = Field(default_factory=NoStrength)
+    fracture: Fracture = Field(default_factory=NoFracture)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _apply_preset(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("preset") is not None:
+            name = data["preset"]
+            if name not in LIBRARY:
+                raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(LIBRARY))}")
+            data = _merge(preset(name), data)
+        return data
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Material":
+        if hasattr(self.eos, "rho0") and self.eos.rho0 is None:
+            self.eos.rho0 = self.density
+        if self.strength.kind != "none" and self.eos.kind == "ideal_gas":
+            raise ValueError("strength: an ideal gas cannot carry deviatoric stress; use a solid EOS")
+        if self.fracture.kind != "none" and self.strength.kind == "none":
+            raise ValueError("fracture: Grady-Kipp damage needs a strength model (elastic or von_mises)")
+        return self
+
+    def bulk_modulus(self) -> float:
+        """Reference bulk modulus K [Pa] (for wave speeds and time steps)."""
+        e = self.eos
+        if e.kind in ("linear", "murnaghan"):
+            return e.bulk_modulus
+        if e.kind == "tillotson":
+            return e.A
+        if e.kind == "stiffened_gas":
+            return e.gamma * e.p_inf
+        return 0.0
+
+    def shear_modulus(self) -> float:
+        return getattr(self.strength, "shear_modulus", 0.0)
+
+    def longitudinal_wave_speed(self) -> float:
+        """c_L = sqrt((K + 4 mu / 3) / rho0) [m/s]."""
+        return math.sqrt((self.bulk_modulus() + 4.0 * self.shear_modulus() / 3.0) / self.density)
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry
+class Box(Strict):
+    kind: Literal["box"] = "box"
+    min: Vector = Field(description="lower corner [m]")
+    max: Vector = Field(description="upper corner [m]")
+
+
+class Sphere(Strict):
+    """A sphere in 3D, a disc in 2D, a segment in 1D."""
+
+    kind: Literal["sphere"] = "sphere"
+    center: Vector = Field(description="centre [m]")
+    radius: Length = Field(description="radius [m]")
+
+
+class Cylinder(Strict):
+    """A solid cylinder (3D only)."""
+
+    kind: Literal["cylinder"] = "cylinder"
+    center: Vector = Field(description="centre of the axis segment [m]")
+    radius: Length = Field(description="radius [m]")
+    length: Length = Field(description="length along the axis [m]")
+    axis: Literal["x", "y", "z"] = Field("z", description="axis direction")
+
+
+class Ring(Strict):
+    """An annulus in 2D; a cylindrical shell of ``length`` along z in 3D."""
+
+    kind: Literal["ring"] = "ring"
+    center: Vector = Field(description="centre [m]")
+    inner_radius: Length = Field(description="inner radius [m]")
+    outer_radius: Length = Field(description="outer radius [m]")
+    length: Length | None = Field(None, description="axial length in 3D [m]")
+
+    @model_validator(mode="after")
+    def _radii(self) -> "Ring":
+        if not self.inner_radius < self.outer_radius:
+            raise ValueError("inner_radius must be smaller than outer_radius")
+        return self
+
+
+Shape = Annotated[Union[Box, Sphere, Cylinder, Ring], Field(discriminator="kind")]
+
+
+class Body(Strict):
+    """A body: a shape filled with particles on a cubic lattice of spacing ``dx``."""
+
+    name: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\- ]+$")
+    material: str = Field(description="key into the scenario's materials")
+    shape: Shape
+    velocity: Velocity | None = Field(None, description="initial velocity [m/s], one entry per dimension")
+    angular_velocity: list[Annotated[float, Field(ge=-1e9, le=1e9)]] | None = Field(
+        None, description="angular velocity about the shape centre [rad/s]: [w_z] in 2D, [wx, wy, wz] in 3D"
+    )
+    internal_energy: SpecificEnergy | None = Field(None, description="initial specific internal energy [J/kg]")
+    pressure: float | None = Field(None, ge=-1e13, le=1e13, description="initial pressure [Pa] (gases: sets e)")
+    initial_deviatoric_stress: list[list[Stress]] | None = Field(
+        None, description="uniform initial deviatoric stress S [Pa], dim x dim, symmetric (trace-free in 3D)"
+    )
+    motion: Literal["free", "kinematic"] = Field(
+        "free",
+        description="free: integrated; kinematic: velocity held at v0 + w x (x - centre) (clamped or pulled particle sets)",
+    )
+    flaws: bool = Field(True, description="deal Weibull flaws to this body if its material fractures")
+    dx: Length | None = Field(None, description="lattice spacing [m]; default resolution.dx")
+
+
+# ---------------------------------------------------------------------------------------------
+# physics options
+class NoAV(Strict):
+    kind: Literal["none"] = "none"
+
+
+class MonaghanAV(Strict):
+    """Monaghan (1992): Pi_ij = (-alpha c mu_ij + beta mu_ij^2)/rho_ij for approaching pairs."""
+
+    kind: Literal["monaghan"] = "monaghan"
+    alpha: float = Field(1.0, ge=0.0, le=10.0, description="linear coefficient [-]")
+    beta: float = Field(2.0, ge=0.0, le=20.0, description="quadratic coefficient [-]")
+    eta2: float = Field(0.01, gt=0.0, le=1.0, description="softening eta^2 in units of h^2 [-]")
+    balsara: bool = Field(False, description="Balsara (1995) shear switch")
+
+
+class NoArtificialStress(Strict):
+    kind: Literal["none"] = "none"
+
+
+class MonaghanGrayStress(Strict):
+    """Artificial stress against the tensile instability (Monaghan 2000; Gray et al. 2001)."""
+
+    kind: Literal["monaghan_gray"] = "monaghan_gray"
+    epsilon: float = Field(0.3, gt=0.0, le=1.0, description="epsilon [-]")
+    n: int = Field(4, ge=1, le=8, description="exponent of f_ij = W(r)/W(dx) [-]")
+
+
+class NoXSPH(Strict):
+    kind: Literal["none"] = "none"
+
+
+class XSPH(Strict):
+    """dx/dt = v + eps sum_j m_j/rho_ij (v_j - v_i) W_ij (Monaghan 1989)."""
+
+    kind: Literal["xsph"] = "xsph"
+    epsilon: float = Field(0.5, gt=0.0, le=1.0, description="epsilon [-]")
+
+
+class NoGravity(Strict):
+    kind: Literal["none"] = "none"
+
+
+class UniformGravity(Strict):
+    kind: Literal["uniform"] = "uniform"
+    g: Velocity = Field(description="acceleration [m/s^2], one entry per dimension")
+
+
+class Physics(Strict):
+    """Physics switches that are not material properties."""
+
+    artificial_viscosity: Annotated[Union[NoAV, MonaghanAV], Field(discriminator="kind")] = Field(
+        default_factory=MonaghanAV
+    )
+    artificial_stress: Annotated[Union[NoArtificialStress, MonaghanGrayStress], Field(discriminator="kind")] = Field(
+        default_factory=NoArtificialStress
+    )
+    xsph: Annotated[Union[NoXSPH, XSPH], Field(discriminator="kind")] = Field(default_factory=NoXSPH)
+    gravity: Annotated[Union[NoGravity, UniformGravity], Field(discriminator="kind")] = Field(default_factory=NoGravity)
+    density: Literal["continuity", "summation"] = Field(
+        "continuity", description="continuity (rate form) or kernel summation (fluids only)"
+    )
+    velocity_gradient_correction: bool = Field(
+        False, description="linear-exact velocity gradient for the stress rate (Randles & Libersky 1996)"
+    )
+
+
+class Resolution(Strict):
+    dx: Length = Field(description="default lattice spacing [m]")
+    h_over_dx: float = Field(1.3, ge=0.8, le=3.0, description="smoothing length h / dx [-]")
+    kernel: Literal["cubic_spline", "wendland_c2", "wendland_c4", "quintic_spline"] = "cubic_spline"
+    variable_h: bool = Field(False, description="evolve h with dh/dt = (h/dim) div v (Benz 1990)")
+
+
+class Integrator(Strict):
+    scheme: Literal["predictor_corrector", "rk2_midpoint"] = Field(
+        "predictor_corrector", description="second-order scheme, two right-hand sides per step"
+    )
+    courant: float = Field(0.3, gt=0.0, le=1.0, description="dt <= C h / (c_L + ...) [-]")
+    force_factor: float = Field(0.25, gt=0.0, le=1.0, description="dt <= f sqrt(h/|a|) [-]")
+    damage_factor: float = Field(0.1, gt=0.0, le=1.0, description="max change of D^(1/dim) per step [-]")
+    dt_max: float | None = Field(None, gt=0.0, le=1e6, description="upper bound on dt [s]")
+    fixed_dt: float | None = Field(None, gt=0.0, le=1e6, description="constant dt [s] (overrides the criteria)")
+
+
+class Time(Strict):
+    t_end: float = Field(gt=0.0, le=1e9, description="end time [s]")
+    max_steps: int = Field(1_000_000, ge=1, le=100_000_000, description="step cap [-]")
+
+
+class Wall(Strict):
+    """A rigid, frictionless plane: particles may not cross it."""
+
+    point: Vector = Field(description="a point on the plane [m]")
+    normal: Vector = Field(description="normal pointing into the domain [-]")
+
+
+class Boundaries(Strict):
+    walls: list[Wall] = Field(default_factory=list, max_length=6)
+    periodic_x: tuple[Coord, Coord] | None = Field(None, description="1D only: periodic domain [x_min, x_max] [m]")
+
+
+class Output(Strict):
+    snapshot_interval: float = Field(gt=0.0, le=1e9, description="simulated time between snapshots [s]")
+    fields: list[
+        Literal[
+            "position",
+            "velocity",
+            "density",
+            "pressure",
+            "internal_energy",
+            "smoothing_length",
+            "mass",
+            "material_id",
+            "deviatoric_stress",
+            "plastic_strain",
+            "damage",
+            "sound_speed",
+        ]
+    ] | None = Field(None, description="fields per snapshot; default: all the scene has")
+    precision: Literal["float64", "float32"] = Field("float64", description="float64 allows restarts")
+    fragments: bool = Field(True, description="fragment analysis after each snapshot (fracture scenes)")
+
+
+class Guards(Strict):
+    """Run-time checks; on a trip the run stops (or warns) with a diagnostic."""
+
+    on_trip: Literal["stop", "warn"] = "stop"
+    dt_min_fraction: float = Field(1e-4, gt=0.0, lt=1.0, description="trip when dt < fraction * dt0 [-]")
+    max_energy_error: float = Field(0.5, gt=0.0, le=1e6, description="trip when |E - E0|/E0 exceeds this [-]")
+    domain_scale: float = Field(100.0, ge=1.0, le=1e6, description="trip when a particle leaves the initial bounding box scaled by this [-]")
+    min_neighbours: int = Field(0, ge=0, le=1000, description="trip when a particle has fewer neighbours [-]")
+    max_neighbours: int = Field(2000, ge=1, le=100000, description="trip when a particle has more neighbours [-]")
+
+
+class Scenario(Strict):
+    """One simulation."""
+
+    name: str = Field("scenario", min_length=1, max_length=100)
+    description: str = Field("", max_length=5000)
+    dim: Literal[1, 2, 3] = Field(description="number of spatial dimensions")
+    materials: dict[str, Material] = Field(min_length=1, max_length=16)
+    bodies: list[Body] = Field(min_length=1, max_length=64)
+    physics: Physics = Field(default_factory=Physics)
+    resolution: Resolution
+    integrator: Integrator = Field(default_factory=Integrator)
+    time: Time
+    boundaries: Boundaries = Field(default_factory=Boundaries)
+    output: Output
+    guards: Guards = Field(default_factory=Guards)
+    seed: int = Field(12345, ge=0, le=2**63 - 1, description="random seed (flaws, perturbations)")
+
+    @model_validator(mode="after")
+    def _cross_field(self) -> "Scenario":
+        d = self.dim
+        for i, b in enumerate(self.bodies):
+            where = f"bodies[{i}]"
+            if b.material not in self.materials:
+                raise ValueError(f"{where}.material: {b.material!r} is not one of {sorted(self.materials)}")
+            for fname in ("min", "max", "center"):
+                v = getattr(b.shape, fname, None)
+                if v is not None and len(v) != d:
+                    raise ValueError(f"{where}.shape.{fname}: needs {d} entries for dim={d}, got {len(v)}")
+            if b.shape.kind == "box" and any(lo >= hi for lo, hi in zip(b.shape.min, b.shape.max)):
+                raise ValueError(f"{where}.shape: every min must be below its max")
+            if b.shape.kind == "cylinder" and d != 3:
+                raise ValueError(f"{where}.shape: cylinder needs dim=3 (use sphere for a disc in 2D)")
+            if b.shape.kind == "ring" and d == 1:
+                raise ValueError(f"{where}.shape: ring needs dim 2 or 3")
+            if b.shape.kind == "ring" and d == 3 and b.shape.length is None:
+                raise ValueError(f"{where}.shape.length: a ring in 3D needs an axial length")
+            if b.velocity is not None and len(b.velocity) != d:
+                raise ValueError(f"{where}.velocity: needs {d} entries for dim={d}, got {len(b.velocity)}")
+            if b.angular_velocity is not None:
+                want = {1: 0, 2: 1, 3: 3}[d]
+                if len(b.angular_velocity) != want:
+                    raise ValueError(f"{where}.angular_velocity: needs {want} entries for dim={d}")
+            if b.initial_deviatoric_stress is not None:
+                s = b.initial_deviatoric_stress
+                if len(s) != d or any(len(r) != d for r in s):
+                    raise ValueError(f"{where}.initial_deviatoric_stress: needs a {d}x{d} matrix")
+                if any(abs(s[a][c] - s[c][a]) > 1e-9 * (1.0 + abs(s[a][c])) for a in range(d) for c in range(d)):
+                    raise ValueError(f"{where}.initial_deviatoric_stress: must be symmetric")
+                if self.materials[b.material].strength.kind == "none":
+                    raise ValueError(f"{where}.initial_deviatoric_stress: material {b.material!r} has no strength")
+            mat = self.materials[b.material]
+            if mat.eos.kind == "ideal_gas" and b.internal_energy is None and b.pressure is None:
+                raise ValueError(f"{where}.internal_energy: an ideal-gas body needs internal_energy or pressure")
+            if b.internal_energy is not None and b.pressure is not None:
+                raise ValueError(f"{where}.pressure: give internal_energy or pressure, not both")
+            if b.pressure is not None and mat.eos.kind not in ("ideal_gas", "stiffened_gas"):
+                raise ValueError(f"{where}.pressure: only gas EOS bodies (ideal_gas, stiffened_gas) take an initial pressure")
+            dx = b.dx or self.resolution.dx
+            if dx > 0.5 * _extent(b.shape):
+                raise ValueError(f"{where}.dx: spacing {dx:g} m is too coarse for the body (smallest extent {_extent(b.shape):g} m)")
+        names = [b.name for b in self.bodies]
+        if len(set(names)) != len(names):
+            raise ValueError("bodies: body names must be unique")
+        if self.physics.gravity.kind == "uniform" and len(self.physics.gravity.g) != d:
+            raise ValueError(f"physics.gravity.g: needs {d} entries for dim={d}")
+        if self.physics.density == "summation" and any(m.strength.kind != "none" for m in self.materials.values()):
+            raise ValueError("physics.density: summation density is for fluids only; use continuity with strength")
+        if self.boundaries.periodic_x is not None:
+            if d != 1:
+                raise ValueError("boundaries.periodic_x: periodic boundaries are available in 1D only")
+            lo, hi = self.boundaries.periodic_x
+            if lo >= hi:
+                raise ValueError("boundaries.periodic_x: x_min must be below x_max")
+        for i, w in enumerate(self.boundaries.walls):
+            if len(w.point) != d or len(w.normal) != d:
+                raise ValueError(f"boundaries.walls[{i}]: point and normal need {d} entries")
+            if math.sqrt(sum(x * x for x in w.normal)) < 1e-12:
+                raise ValueError(f"boundaries.walls[{i}].normal: must not be zero")
+        if self.output.snapshot_interval > self.time.t_end:
+            raise ValueError("output.snapshot_interval: larger than time.t_end, no snapshot would be written")
+        if self.guards.min_neighbours >= self.guards.max_neighbours:
+            raise ValueError("guards.min_neighbours: must be below guards.max_neighbours")
+        return self
+
+
+def _extent(shape) -> float:
+    """Smallest extent of a shape [m]."""
+    if shape.kind == "box":
+        return min(hi - lo for lo, hi in zip(shape.min, shape.max))
+    if shape.kind == "sphere":
+        return 2.0 * shape.radius
+    if shape.kind == "cylinder":
+        return min(2.0 * shape.radius, shape.length)
+    return shape.outer_radius - shape.inner_radius
