@@ -1,0 +1,855 @@
+"""Generate the hot loop for exactly one physics plan.
+
+The generator writes a Python module ``plan_<key>.py`` with module-level ``@njit(cache=True)``
+functions: the right-hand side (one or two gather passes over cell lists), the per-stage
+corrections (plasticity, damage cap, walls, kinematic sets), the guards and the time-step loop.
+Effects the plan does not switch on are not in the source at all, so they are never compiled,
+allocated or run.  Vector and tensor components are unrolled for the plan's dimension.
+
+Generated modules live in the Numba cache directory, are written atomically and never rewritten
+(the Numba cache index is stamped with the source's mtime), and carry a hash of the core sources so
+that an edited core yields a new module.
+
+Equations (see docs/physics.md for sources):
+
+* continuity      drho_i/dt = rho_i sum_j (m_j/rho_j) v_ij . grad_i W_ij
+* momentum        dv_i/dt   = sum_j m_j (T_i + T_j + f_ij^n (R_i + R_j) - Pi_ij I) . grad_i W_ij + g,
+                  with T = sigma / rho^2 and sigma = -P_hat I + (1 - D) S
+* energy          de_i/dt   = -1/2 sum_j m_j (T_i + T_j + f^n (R_i + R_j) - Pi_ij I) : (v_ij (x) grad_i W_ij)
+* velocity grad.  (dv_a/dx_b)_i = -sum_j (m_j/rho_j) v_ij,a grad_b W_ij  [times M_i^-1 if corrected]
+* Hooke/Jaumann   dS/dt = 2 mu (eps_dot - tr(eps_dot)/3 I) + W S - S W
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from .eos import EOS_KIND_ID
+from .kernels import KERNELS
+from .schema.plan import Plan
+
+# indices into the runtime parameter vector ``prm`` (values may differ between runs of one plan)
+PRM = [
+    "alpha",
+    "beta",
+    "eta2",
+    "as_eps",
+    "as_n",
+    "xsph_eps",
+    "g0",
+    "g1",
+    "g2",
+    "courant",
+    "force_factor",
+    "damage_factor",
+    "dt_max",
+    "fixed_dt",
+    "dt_min",
+    "periodic_lo",
+    "periodic_hi",
+    "min_nb",
+    "max_nb",
+    "box_lo0",
+    "box_lo1",
+    "box_lo2",
+    "box_hi0",
+    "box_hi1",
+    "box_hi2",
+]
+P = {name: k for k, name in enumerate(PRM)}
+
+#: columns of the per-step history table
+HISTORY = [
+    "time",
+    "dt",
+    "kinetic_energy",
+    "internal_energy",
+    "potential_energy",
+    "total_energy",
+    "momentum_0",
+    "momentum_1",
+    "momentum_2",
+    "angular_momentum_0",
+    "angular_momentum_1",
+    "angular_momentum_2",
+    "max_density_change",
+    "min_pair_distance_over_h",
+    "min_neighbours",
+    "max_neighbours",
+    "damaged_fraction",
+]
+H = {name: k for k, name in enumerate(HISTORY)}
+
+#: guard trip codes -> quantity names
+TRIPS = {
+    1: "position",
+    2: "velocity",
+    3: "density",
+    4: "internal_energy",
+    5: "deviatoric_stress",
+    6: "damage",
+    7: "density_nonpositive",
+    8: "time_step_collapse",
+    9: "neighbour_count_low",
+    10: "neighbour_count_high",
+    11: "left_domain",
+    12: "smoothing_length",
+}
+
+GEN_VERSION = "3"
+
+
+def core_hash() -> str:
+    """Hash of the core sources the generated code calls (numba does not track callee edits)."""
+    here = Path(__file__).parent
+    h = hashlib.sha256(GEN_VERSION.encode())
+    for name in ("codegen.py", "kernels.py", "eos.py", "neighbours.py", "tensors.py", "fracture/damage.py"):
+        f = here / name
+        if f.exists():
+            h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
+# ---------------------------------------------------------------------------------------------
+class _Src:
+    """Indented source accumulator."""
+
+    def __init__(self):
+        self.lines: list[str] = []
+        self.ind = 0
+
+    def __call__(self, *lines: str):
+        for line in lines:
+            self.lines.append("    " * self.ind + line if line else "")
+
+    def indent(self, k: int = 1):
+        self.ind += k
+
+    def dedent(self, k: int = 1):
+        self.ind -= k
+
+    def text(self) -> str:
+        return "\n".join(self.lines) + "\n"
+
+
+def _state_arrays(plan: Plan) -> list[str]:
+    """Per-particle arrays of the plan, in argument order."""
+    a = ["x", "v", "rho", "e", "h", "m", "mat", "p", "cs", "nnb", "rmin", "mumax"]
+    a += ["dxdt", "dvdt", "drhodt", "dedt"]
+    a += ["x0", "v0", "rho0", "e0"]
+    a += ["f_dxdt", "f_dvdt", "f_drhodt", "f_dedt"]
+    if plan.variable_h:
+        a += ["dhdt", "h0", "f_dhdt"]
+    if plan.strength:
+        a += ["S", "tau", "gradv", "dSdt", "S0", "f_dSdt"]
+    if plan.plasticity:
+        a += ["eps_p"]
+    if plan.artificial_stress:
+        a += ["R", "dp"]
+    if plan.balsara:
+        a += ["bal"]
+    if plan.fracture:
+        a += ["dmg", "ddmgdt", "dmg0", "f_ddmgdt", "n_act", "flaws", "n_flaws"]
+    if plan.kinematic:
+        a += ["kin", "kin_v", "kin_c", "kin_w"]
+    return a
+
+
+MATERIAL_ARRAYS = ["mat_eos_kind", "mat_eos", "mat_mu", "mat_Y", "mat_yform", "mat_K", "mat_law", "mat_cg", "mat_dmgS"]
+
+
+def argument_names(plan: Plan) -> list[str]:
+    """Argument order of the generated ``advance`` (after the scalar loop controls)."""
+    names = _state_arrays(plan) + MATERIAL_ARRAYS + ["prm", "hist"]
+    if plan.walls:
+        names += ["wall_p", "wall_n"]
+    return names
+
+
+# ---------------------------------------------------------------------------------------------
+def generate(plan: Plan) -> str:
+    """Source text of the plan's module."""
+    D = plan.dim
+    C = range(D)
+    kern = KERNELS[plan.kernel]
+    wname, dwname = kern.funcs(D)
+    sigma = kern.sigma[D]
+    state = _state_arrays(plan)
+    s = _Src()
+    s(
+        f"# generated by sphcore.codegen: plan {plan.key}, core {core_hash()} -- do not edit",
+        "# plan: " + plan.model_dump_json(),
+        "import math",
+        "import numpy as np",
+        "from numba import njit, prange",
+        f"from sphcore.kernels import {wname} as kernel_w, {dwname} as kernel_dwdq",
+        "from sphcore.neighbours import grid_for, build_cells",
+    )
+    for kind in plan.eos:
+        s(f"from sphcore.eos import {kind} as eos_{kind}")
+    if (plan.artificial_stress or plan.fracture) and D == 2:
+        s("from sphcore.tensors import principal_frame_2")
+    if plan.artificial_stress and D == 3:
+        s("from sphcore.tensors import principal_frame_3")
+    if plan.fracture and D == 3:
+        s("from sphcore.tensors import eigvals_sym3")
+    if plan.fracture:
+        s(
+            "from sphcore.fracture.damage import count_active, damage_rate, damage_cap, crack_speed, damaged_pressure",
+        )
+    s("", f"D = {D}", f"SUPPORT = {kern.support!r}", f"SIGMA = {sigma!r}", "")
+    for name, k in P.items():
+        s(f"P_{name.upper()} = {k}")
+    for name, k in H.items():
+        s(f"H_{name.upper()} = {k}")
+    s("")
+
+    state_args = ", ".join(state)
+    mat_args = ", ".join(MATERIAL_ARRAYS)
+    wall_args = ", wall_p, wall_n" if plan.walls else ""
+
+    # ---------------- per-particle: EOS, damaged stress, artificial stress, damage rate -------
+    s("@njit(parallel=True, cache=True)")
+    s(f"def particle_update(t, {state_args}, {mat_args}, prm):")
+    s.indent()
+    s("n = x.shape[0]", "for i in prange(n):")
+    s.indent()
+    s("k = mat[i]", "rhoi = rho[i]", "ei = e[i]")
+    eos_kinds = list(plan.eos)
+    if len(eos_kinds) == 1:
+        s(f"pi, ci = eos_{eos_kinds[0]}(rhoi, ei, mat_eos[k])")
+    else:
+        s("ek = mat_eos_kind[k]")
+        for n_, kind in enumerate(eos_kinds):
+            kw = "if" if n_ == 0 else "elif"
+            if n_ == len(eos_kinds) - 1:
+                s("else:")
+            else:
+                s(f"{kw} ek == {EOS_KIND_ID[kind]}:")
+            s(f"    pi, ci = eos_{kind}(rhoi, ei, mat_eos[k])")
+    s("p[i] = pi", "cs[i] = ci")
+    if plan.strength:
+        # damaged stress sigma = -P_hat I + (1 - D) S  (Benz & Asphaug 1995)
+        if plan.fracture:
+            s(f"Di = dmg[i] ** {D}", "if Di > 1.0:", "    Di = 1.0")
+            s("ph = damaged_pressure(pi, Di)", "fs = 1.0 - Di if mat_dmgS[k] == 1 else 1.0")
+        else:
+            s("ph = pi", "fs = 1.0")
+        s("inv2 = 1.0 / (rhoi * rhoi)")
+        for a in C:
+            for b in C:
+                diag = " - ph" if a == b else ""
+                s(f"sg{a}{b} = fs * S[i, {a}, {b}]{diag}")
+                s(f"tau[i, {a}, {b}] = sg{a}{b} * inv2")
+        if plan.artificial_stress or plan.fracture:
+            # out-of-plane normal stress (plane strain / uniaxial strain)
+            if D == 2:
+                s("sgzz = -fs * (S[i, 0, 0] + S[i, 1, 1]) - ph")
+            elif D == 1:
+                s("sgzz = -0.5 * fs * S[i, 0, 0] - ph")
+        if plan.artificial_stress:
+            # Monaghan (2000): in the principal frame R^aa = -eps sigma^aa / rho^2 where sigma^aa > 0
+            s("eps_as = prm[P_AS_EPS]")
+            if D == 1:
+                s("R[i, 0, 0] = -eps_as * sg00 * inv2 if sg00 > 0.0 else 0.0")
+            elif D == 2:
+                s("l0, l1, c_, s_ = principal_frame_2(sg00, sg01, sg11)")
+                s("r0 = -eps_as * l0 * inv2 if l0 > 0.0 else 0.0", "r1 = -eps_as * l1 * inv2 if l1 > 0.0 else 0.0")
+                s(
+                    "R[i, 0, 0] = c_ * c_ * r0 + s_ * s_ * r1",
+                    "R[i, 1, 1] = s_ * s_ * r0 + c_ * c_ * r1",
+                    "R[i, 0, 1] = c_ * s_ * (r0 - r1)",
+                    "R[i, 1, 0] = R[i, 0, 1]",
+                )
+            else:
+                s("lam, vec = principal_frame_3(sg00, sg01, sg02, sg11, sg12, sg22)")
+                s("r0 = -eps_as * lam[0] * inv2 if lam[0] > 0.0 else 0.0")
+                s("r1 = -eps_as * lam[1] * inv2 if lam[1] > 0.0 else 0.0")
+                s("r2 = -eps_as * lam[2] * inv2 if lam[2] > 0.0 else 0.0")
+                for a in C:
+                    for b in C:
+                        s(f"R[i, {a}, {b}] = r0 * vec[{a}, 0] * vec[{b}, 0] + r1 * vec[{a}, 1] * vec[{b}, 1] + r2 * vec[{a}, 2] * vec[{b}, 2]")
+        if plan.fracture:
+            # Grady-Kipp activation and growth of D^(1/dim) (Benz & Asphaug 1995; physics.md 1.3)
+            s("law = mat_law[k]", "ddmgdt[i] = 0.0", "if law >= 0 and n_flaws[i] > 0:")
+            s.indent()
+            if D == 1:
+                s("smax = max(sg00, sgzz)")
+            elif D == 2:
+                s("l0, l1, c_, s_ = principal_frame_2(sg00, sg01, sg11)", "smax = max(max(l0, l1), sgzz)")
+            else:
+                s("l0_, l1_, smax = eigvals_sym3(sg00, sg01, sg02, sg11, sg12, sg22)")
+            s("Kk = mat_K[k]", "muk = mat_mu[k]", "E_y = 9.0 * Kk * muk / (3.0 * Kk + muk)")
+            s("if smax > 0.0 and Di < 1.0:")
+            s("    strain = smax / ((1.0 - Di) * E_y)")
+            s("    na = count_active(flaws[i], n_flaws[i], strain)")
+            s("    if na > n_act[i]:")
+            s("        n_act[i] = na")
+            s("if n_act[i] > 0:")
+            s("    cg = crack_speed(Kk, muk, Di, rhoi, mat_cg[k])")
+            s("    ddmgdt[i] = damage_rate(n_act[i], n_flaws[i], cg, SUPPORT * h[i], law)")
+            s.dedent()
+    else:
+        s("tau_i = 0.0")  # keeps the loop body non-empty for numba; fluids carry -p/rho^2 in the pair loop
+    s.dedent(2)
+    s("")
+
+    # ---------------- gather pass helper ------------------------------------------------------
+    def neighbour_loop(body: list[str]):
+        """Emit the loops over the 3^D cells around particle i with j in them (periodic in x)."""
+        s("rem = cell_of[i]")
+        for a in C:
+            s(f"ci{a} = rem % ncell[{a}]", "rem //= ncell[" + str(a) + "]")
+        depth = 0
+        for a in reversed(C):
+            s(f"for o{a} in range(-1, 2):")
+            s.indent()
+            depth += 1
+            s(f"c{a} = ci{a} + o{a}")
+            if a == 0 and plan.periodic:
+                s("if ncell[0] == 1 and o0 != 0:", "    continue", "c0 = c0 % ncell[0]")
+            else:
+                s(f"if c{a} < 0 or c{a} >= ncell[{a}]:", "    continue")
+        cell = {1: "c0", 2: "c0 + ncell[0] * c1", 3: "c0 + ncell[0] * (c1 + ncell[1] * c2)"}[D]
+        s(f"c = {cell}", "for kk in range(start[c], start[c + 1]):")
+        s.indent()
+        s("j = order[kk]", "if j == i:", "    continue")
+        for a in C:
+            s(f"dx{a} = xi{a} - x[j, {a}]")
+        if plan.periodic:
+            s("if dx0 > 0.5 * plen:", "    dx0 -= plen", "elif dx0 < -0.5 * plen:", "    dx0 += plen")
+        s("r2 = " + " + ".join(f"dx{a} * dx{a}" for a in C))
+        s("hij = 0.5 * (hi + h[j])", "if r2 >= SUPPORT * SUPPORT * hij * hij:", "    continue")
+        for line in body:
+            s(line)
+        s.dedent(depth + 1)
+
+    grid_args = "start, order, cell_of, ncell"
+
+    # ---------------- optional first pass: summation density, Balsara switch -------------------
+    first_pass = plan.density == "summation" or plan.balsara
+    if first_pass:
+        s("@njit(parallel=True, cache=True)")
+        s(f"def first_pass({state_args}, {mat_args}, prm, {grid_args}):")
+        s.indent()
+        s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]", "for i in prange(n):")
+        s.indent()
+        for a in C:
+            s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
+        s("hi = h[i]")
+        body = ["r = math.sqrt(r2)", "q = r / hij"]
+        if plan.density == "summation":
+            s(f"rho_sum = m[i] * SIGMA * kernel_w(0.0) / hi ** {D}")
+            body += [f"rho_sum += m[j] * SIGMA * kernel_w(q) / hij ** {D}"]
+        if plan.balsara:
+            s("div = 0.0", "cx = 0.0", "cy = 0.0", "cz = 0.0")
+            body += [
+                f"fac = SIGMA * kernel_dwdq(q) / (hij ** {D + 1} * r) if r > 1e-12 * hij else 0.0",
+            ]
+            body += [f"gw{a} = fac * dx{a}" for a in C]
+            body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
+            body += ["mj = m[j]", "div -= mj * (" + " + ".join(f"vij{a} * gw{a}" for a in C) + ")"]
+            if D == 2:
+                body += ["cz -= mj * (vij0 * gw1 - vij1 * gw0)"]
+            elif D == 3:
+                body += [
+                    "cx -= mj * (vij1 * gw2 - vij2 * gw1)",
+                    "cy -= mj * (vij2 * gw0 - vij0 * gw2)",
+                    "cz -= mj * (vij0 * gw1 - vij1 * gw0)",
+                ]
+        neighbour_loop(body)
+        if plan.density == "summation":
+            s("rho[i] = rho_sum")
+        if plan.balsara:
+            # Balsara (1995): f = |div v| / (|div v| + |curl v| + 1e-4 c/h)
+            s("rr = rho[i]", "adiv = abs(div) / rr", "acurl = math.sqrt(cx * cx + cy * cy + cz * cz) / rr")
+            s("bal[i] = adiv / (adiv + acurl + 1e-4 * cs[i] / hi + 1e-300)")
+        s.dedent(2)
+        s("")
+
+    # ---------------- main pass: continuity, momentum, energy, velocity gradient, XSPH ---------
+    s("@njit(parallel=True, cache=True)")
+    s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
+    s.indent()
+    s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]")
+    if plan.artificial_viscosity:
+        s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
+    if plan.artificial_stress:
+        s("as_n = prm[P_AS_N]")
+    if plan.xsph:
+        s("xsph_eps = prm[P_XSPH_EPS]")
+    s("for i in prange(n):")
+    s.indent()
+    for a in C:
+        s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
+    s("hi = h[i]", "rhoi = rho[i]", "ci = cs[i]")
+    if plan.strength:
+        for a in C:
+            for b in C:
+                s(f"ti{a}{b} = tau[i, {a}, {b}]")
+    else:
+        s("ti = -p[i] / (rhoi * rhoi)")
+    if plan.artificial_stress:
+        for a in C:
+            for b in C:
+                s(f"ri{a}{b} = R[i, {a}, {b}]")
+    for a in C:
+        s(f"acc{a} = 0.0")
+    s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
+    if plan.needs_velocity_gradient:
+        for a in C:
+            for b in C:
+                s(f"l{a}{b} = 0.0")
+    if plan.velocity_gradient_correction:
+        for a in C:
+            for b in C:
+                s(f"mc{a}{b} = 0.0")
+    if plan.xsph:
+        for a in C:
+            s(f"xs{a} = 0.0")
+
+    body = ["count += 1", "r = math.sqrt(r2)", "q = r / hij", "if q < qmin:", "    qmin = q"]
+    body += [f"fac = SIGMA * kernel_dwdq(q) / (hij ** {D + 1} * r) if r > 1e-12 * hij else 0.0"]
+    body += [f"gw{a} = fac * dx{a}" for a in C]
+    body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
+    body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
+    body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "drho += vj_ * vgw"]
+    if plan.artificial_viscosity:
+        body += [
+            "piij = 0.0",
+            "vr = " + " + ".join(f"vij{a} * dx{a}" for a in C),
+            "if vr < 0.0:",
+            "    muij = hij * vr / (r2 + eta2 * hij * hij)",
+        ]
+        if plan.balsara:
+            body += ["    muij *= 0.5 * (bal[i] + bal[j])"]
+        body += [
+            "    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) / (0.5 * (rhoi + rhoj))",
+            "    if -muij > mu_max:",
+            "        mu_max = -muij",
+        ]
+    else:
+        body += ["piij = 0.0"]
+    if plan.strength:
+        for a in C:
+            for b in C:
+                body += [f"T{a}{b} = ti{a}{b} + tau[j, {a}, {b}]"]
+        if plan.artificial_stress:
+            body += [
+                "dpij = 0.5 * (dp[i] + dp[j])",
+                "fn = (kernel_w(q) / kernel_w(dpij / hij)) ** as_n",
+            ]
+            for a in C:
+                for b in C:
+                    body += [f"T{a}{b} += fn * (ri{a}{b} + R[j, {a}, {b}])"]
+        for a in C:
+            body += [f"T{a}{a} -= piij"]
+        for a in C:
+            body += [f"acc{a} += mj * (" + " + ".join(f"T{a}{b} * gw{b}" for b in C) + ")"]
+        body += ["de -= 0.5 * mj * (" + " + ".join(f"T{a}{b} * vij{a} * gw{b}" for a in C for b in C) + ")"]
+    else:
+        body += ["Tij = ti - p[j] / (rhoj * rhoj) - piij"]
+        for a in C:
+            body += [f"acc{a} += mj * Tij * gw{a}"]
+        body += ["de -= 0.5 * mj * Tij * vgw"]
+    if plan.needs_velocity_gradient:
+        for a in C:
+            for b in C:
+                body += [f"l{a}{b} -= vj_ * vij{a} * gw{b}"]
+    if plan.velocity_gradient_correction:
+        for a in C:
+            for b in C:
+                body += [f"mc{a}{b} -= vj_ * dx{a} * gw{b}"]
+    if plan.xsph:
+        body += [f"wq = SIGMA * kernel_w(q) / hij ** {D} * mj / (0.5 * (rhoi + rhoj))"]
+        body += [f"xs{a} -= wq * vij{a}" for a in C]
+    neighbour_loop(body)
+
+    # epilogue for particle i
+    g = [f"prm[P_G{a}]" for a in C] if plan.gravity else ["0.0"] * D
+    for a in C:
+        s(f"dvdt[i, {a}] = acc{a}" + (f" + {g[a]}" if plan.gravity else ""))
+        s(f"dxdt[i, {a}] = vi{a}" + (f" + xsph_eps * xs{a}" if plan.xsph else ""))
+    s("drhodt[i] = rhoi * drho", "dedt[i] = de", "nnb[i] = count", "rmin[i] = qmin", "mumax[i] = mu_max")
+    if plan.variable_h:
+        # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
+        s(f"dhdt[i] = -hi * drho / {D}.0")
+    if plan.needs_velocity_gradient and plan.strength:
+        if plan.velocity_gradient_correction:
+            _emit_corrected_gradient(s, D)
+        for a in C:
+            for b in C:
+                s(f"gradv[i, {a}, {b}] = l{a}{b}")
+    if plan.kinematic:
+        s("if kin[i]:")
+        for a in C:
+            s(f"    dvdt[i, {a}] = 0.0")
+    s.dedent(2)
+    s("")
+
+    # ---------------- stress rate (Hooke + Jaumann) ------------------------------------------
+    if plan.strength:
+        s("@njit(parallel=True, cache=True)")
+        s(f"def stress_rate({state_args}, {mat_args}):")
+        s.indent()
+        s("n = x.shape[0]", "for i in prange(n):")
+        s.indent()
+        s("mu2 = 2.0 * mat_mu[mat[i]]")
+        for a in C:
+            for b in C:
+                s(f"L{a}{b} = gradv[i, {a}, {b}]", f"Sv{a}{b} = S[i, {a}, {b}]")
+        s("tr3 = (" + " + ".join(f"L{a}{a}" for a in C) + ") / 3.0")
+        for a in C:
+            for b in C:
+                if b < a:
+                    continue
+                eps = f"0.5 * (L{a}{b} + L{b}{a})"
+                dev = f"({eps} - tr3)" if a == b else eps
+                rot = " + ".join(
+                    f"0.5 * (L{a}{c} - L{c}{a}) * Sv{c}{b} - Sv{a}{c} * 0.5 * (L{c}{b} - L{b}{c})" for c in C
+                )
+                s(f"r{a}{b} = mu2 * {dev} + {rot}")
+                s(f"dSdt[i, {a}, {b}] = r{a}{b}")
+                if a != b:
+                    s(f"dSdt[i, {b}, {a}] = r{a}{b}")
+        s.dedent(2)
+        s("")
+
+    # ---------------- right-hand side -------------------------------------------------------
+    s("@njit(cache=True)")
+    s(f"def rhs(t, {state_args}, {mat_args}, prm):")
+    s.indent()
+    s("hmax = 0.0", "for i in range(x.shape[0]):", "    if h[i] > hmax:", "        hmax = h[i]")
+    s("lo, size, ncell = grid_for(x, SUPPORT * hmax, prm[P_PERIODIC_LO], prm[P_PERIODIC_HI])")
+    s("start, order, cell_of = build_cells(x, lo, size, ncell)")
+    if first_pass and plan.density == "summation":
+        s(f"first_pass({state_args}, {mat_args}, prm, {grid_args})")
+    s(f"particle_update(t, {state_args}, {mat_args}, prm)")
+    if first_pass and plan.density != "summation":
+        s(f"first_pass({state_args}, {mat_args}, prm, {grid_args})")
+    s(f"pair_pass(t, {state_args}, {mat_args}, prm, {grid_args})")
+    if plan.strength:
+        s(f"stress_rate({state_args}, {mat_args})")
+    if plan.density == "summation":
+        s("drhodt[:] = 0.0")
+    s.dedent()
+    s("")
+
+    # ---------------- time step -------------------------------------------------------------
+    s("@njit(cache=True)")
+    s(f"def time_step({state_args}, {mat_args}, prm):")
+    s.indent()
+    s("dt = 1e300", "n = x.shape[0]", "alpha = prm[P_ALPHA]", "beta = prm[P_BETA]")
+    s("for i in range(n):")
+    s.indent()
+    s("hi = h[i]", "c2 = cs[i] * cs[i]")
+    if plan.strength:
+        s("ms = mat_mu[mat[i]]")
+        if plan.fracture:
+            s(f"ms *= 1.0 - min(dmg[i] ** {D}, 1.0)")
+        s("c2 += 4.0 * ms / (3.0 * rho[i])")
+    s("cl = math.sqrt(c2)")
+    # Courant with the AV signal (Monaghan 1992; miluphcuda predictor_corrector.cu)
+    s("sig = cl + 1.2 * (alpha * cl + beta * mumax[i])", "if sig > 0.0:", "    dt = min(dt, prm[P_COURANT] * hi / sig)")
+    s("a2 = " + " + ".join(f"dvdt[i, {a}] * dvdt[i, {a}]" for a in C))
+    s("if a2 > 0.0:", "    dt = min(dt, prm[P_FORCE_FACTOR] * math.sqrt(hi / math.sqrt(a2)))")
+    s("rr = abs(drhodt[i]) / rho[i]", "if rr > 0.0:", "    dt = min(dt, prm[P_COURANT] / rr)")
+    if plan.fracture:
+        # bounded change of D^(1/dim) per step (physics.md 1.6)
+        s("if ddmgdt[i] > 0.0 and dmg[i] < 1.0:", "    dt = min(dt, prm[P_DAMAGE_FACTOR] * (dmg[i] + 0.1) / ddmgdt[i])")
+    s.dedent()
+    s("if prm[P_DT_MAX] > 0.0:", "    dt = min(dt, prm[P_DT_MAX])")
+    s("if prm[P_FIXED_DT] > 0.0:", "    dt = prm[P_FIXED_DT]")
+    s("return dt")
+    s.dedent()
+    s("")
+
+    # ---------------- stage update and corrections --------------------------------------------
+    # y = y0 + c0 f_a + c1 f_b over every evolved array
+    evolved = [("x", "x0", "dxdt", "f_dxdt"), ("v", "v0", "dvdt", "f_dvdt"), ("e", "e0", "dedt", "f_dedt")]
+    if plan.density == "continuity":
+        evolved.append(("rho", "rho0", "drhodt", "f_drhodt"))
+    if plan.variable_h:
+        evolved.append(("h", "h0", "dhdt", "f_dhdt"))
+    if plan.strength:
+        evolved.append(("S", "S0", "dSdt", "f_dSdt"))
+    if plan.fracture:
+        evolved.append(("dmg", "dmg0", "ddmgdt", "f_ddmgdt"))
+    s("@njit(parallel=True, cache=True)")
+    s(f"def save_start({state_args}):")
+    s.indent()
+    for y, y0, f, f0 in evolved:
+        s(f"{y0}[:] = {y}", f"{f0}[:] = {f}")
+    s.dedent()
+    s("")
+    s("@njit(parallel=True, cache=True)")
+    s(f"def stage({state_args}, c_start, c_new):")
+    s.indent()
+    s("# y = y0 + c_start * f(y0) + c_new * f(current)")
+    for y, y0, f, f0 in evolved:
+        s(f"{y}[:] = {y0} + c_start * {f0} + c_new * {f}")
+    s.dedent()
+    s("")
+
+    s("@njit(parallel=True, cache=True)")
+    s(f"def correct(t, final, {state_args}, {mat_args}, prm{wall_args}):")
+    s.indent()
+    s("n = x.shape[0]", "for i in prange(n):")
+    s.indent()
+    s("k = mat[i]")
+    if plan.plasticity:
+        # von Mises: f = min(Y0/sqrt(3 J2), 1) radial return, or B&A95 min(Y0^2/(3 J2), 1)
+        if D == 1:
+            s("j2 = 0.75 * S[i, 0, 0] * S[i, 0, 0]")
+        elif D == 2:
+            s("szz = -(S[i, 0, 0] + S[i, 1, 1])")
+            s("j2 = 0.5 * (S[i, 0, 0] ** 2 + S[i, 1, 1] ** 2 + szz * szz + 2.0 * S[i, 0, 1] ** 2)")
+        else:
+            s("j2 = 0.5 * (" + " + ".join(f"S[i, {a}, {b}] ** 2" for a in C for b in C) + ")")
+        s("Y = mat_Y[k]", "if Y > 0.0 and 3.0 * j2 > Y * Y:")
+        s.indent()
+        s("seq = math.sqrt(3.0 * j2)", "f = Y / seq if mat_yform[k] == 0 else Y * Y / (seq * seq)")
+        for a in C:
+            for b in C:
+                s(f"S[i, {a}, {b}] *= f")
+        s("if final:", "    eps_p[i] += (1.0 - f) * seq / (3.0 * mat_mu[k])")
+        s.dedent()
+    if plan.fracture:
+        s("if n_flaws[i] > 0:")
+        s("    cap = damage_cap(n_act[i], n_flaws[i], D)")
+        s("    if dmg[i] > cap:", "        dmg[i] = cap")
+        s("if dmg[i] < 0.0:", "    dmg[i] = 0.0")
+    if plan.kinematic:
+        s("if kin[i]:")
+        s.indent()
+        # v = v0 + w x (x - c(t)), c(t) = c0 + v0 t
+        rel = [f"(x[i, {a}] - kin_c[i, {a}] - kin_v[i, {a}] * t)" for a in C]
+        if D == 1:
+            s("v[i, 0] = kin_v[i, 0]")
+        elif D == 2:
+            s(f"v[i, 0] = kin_v[i, 0] - kin_w[i, 2] * {rel[1]}", f"v[i, 1] = kin_v[i, 1] + kin_w[i, 2] * {rel[0]}")
+        else:
+            s(
+                f"v[i, 0] = kin_v[i, 0] + kin_w[i, 1] * {rel[2]} - kin_w[i, 2] * {rel[1]}",
+                f"v[i, 1] = kin_v[i, 1] + kin_w[i, 2] * {rel[0]} - kin_w[i, 0] * {rel[2]}",
+                f"v[i, 2] = kin_v[i, 2] + kin_w[i, 0] * {rel[1]} - kin_w[i, 1] * {rel[0]}",
+            )
+        s.dedent()
+    if plan.walls:
+        # rigid frictionless planes: no penetration, normal velocity reflected to zero
+        s("for w in range(wall_p.shape[0]):")
+        s.indent()
+        s("dist = " + " + ".join(f"(x[i, {a}] - wall_p[w, {a}]) * wall_n[w, {a}]" for a in C))
+        s("if dist < 0.0:")
+        s.indent()
+        for a in C:
+            s(f"x[i, {a}] -= dist * wall_n[w, {a}]")
+        s("vn = " + " + ".join(f"v[i, {a}] * wall_n[w, {a}]" for a in C))
+        s("if vn < 0.0:")
+        for a in C:
+            s(f"    v[i, {a}] -= vn * wall_n[w, {a}]")
+        s.dedent(2)
+    if plan.periodic:
+        s("plo = prm[P_PERIODIC_LO]", "plen = prm[P_PERIODIC_HI] - plo")
+        s("if x[i, 0] < plo:", "    x[i, 0] += plen", "elif x[i, 0] >= plo + plen:", "    x[i, 0] -= plen")
+    s("pass")
+    s.dedent(2)
+    s("")
+
+    # ---------------- guards -----------------------------------------------------------------
+    s("@njit(cache=True)")
+    s(f"def guard({state_args}, prm):")
+    s.indent()
+    s("n = x.shape[0]", "for i in range(n):")
+    s.indent()
+    for a in C:
+        s(f"if not math.isfinite(x[i, {a}]):", "    return 1, i")
+        s(f"if not math.isfinite(v[i, {a}]):", "    return 2, i")
+    s("if not math.isfinite(rho[i]):", "    return 3, i")
+    s("if not math.isfinite(e[i]):", "    return 4, i")
+    if plan.strength:
+        for a in C:
+            for b in C:
+                s(f"if not math.isfinite(S[i, {a}, {b}]):", "    return 5, i")
+    if plan.fracture:
+        s("if not math.isfinite(dmg[i]):", "    return 6, i")
+    s("if rho[i] <= 0.0:", "    return 7, i")
+    s("if not (h[i] > 0.0 and math.isfinite(h[i])):", "    return 12, i")
+    s("if nnb[i] < prm[P_MIN_NB]:", "    return 9, i")
+    s("if nnb[i] > prm[P_MAX_NB]:", "    return 10, i")
+    for a in C:
+        s(f"if x[i, {a}] < prm[P_BOX_LO{a}] or x[i, {a}] > prm[P_BOX_HI{a}]:", "    return 11, i")
+    s.dedent()
+    s("return 0, -1")
+    s.dedent()
+    s("")
+
+    # ---------------- diagnostics row --------------------------------------------------------
+    s("@njit(cache=True)")
+    s(f"def record(row, t, dt, {state_args}, prm):")
+    s.indent()
+    s("ke = 0.0", "ie = 0.0", "pe = 0.0", "p0 = 0.0", "p1 = 0.0", "p2 = 0.0", "l0 = 0.0", "l1 = 0.0", "l2 = 0.0")
+    s("drmax = 0.0", "qmin = 1e300", "nbmin = 1 << 60", "nbmax = 0", "dsum = 0.0", "mtot = 0.0")
+    s("for i in range(x.shape[0]):")
+    s.indent()
+    s("mi = m[i]")
+    xs = [f"x[i, {a}]" for a in C] + ["0.0"] * (3 - D)
+    vs = [f"v[i, {a}]" for a in C] + ["0.0"] * (3 - D)
+    s("v2 = " + " + ".join(f"v[i, {a}] * v[i, {a}]" for a in C))
+    s("ke += 0.5 * mi * v2", "ie += mi * e[i]", "mtot += mi")
+    if plan.gravity:
+        s("pe -= mi * (" + " + ".join(f"prm[P_G{a}] * x[i, {a}]" for a in C) + ")")
+    s(f"p0 += mi * {vs[0]}", f"p1 += mi * {vs[1]}", f"p2 += mi * {vs[2]}")
+    s(
+        f"l0 += mi * ({xs[1]} * {vs[2]} - {xs[2]} * {vs[1]})",
+        f"l1 += mi * ({xs[2]} * {vs[0]} - {xs[0]} * {vs[2]})",
+        f"l2 += mi * ({xs[0]} * {vs[1]} - {xs[1]} * {vs[0]})",
+    )
+    s("dr = abs(drhodt[i]) * dt / rho[i]", "if dr > drmax:", "    drmax = dr")
+    s("if rmin[i] < qmin:", "    qmin = rmin[i]", "if nnb[i] < nbmin:", "    nbmin = nnb[i]", "if nnb[i] > nbmax:", "    nbmax = nnb[i]")
+    if plan.fracture:
+        s(f"dsum += mi * min(dmg[i] ** {D}, 1.0)")
+    s.dedent()
+    s(
+        "row[H_TIME] = t",
+        "row[H_DT] = dt",
+        "row[H_KINETIC_ENERGY] = ke",
+        "row[H_INTERNAL_ENERGY] = ie",
+        "row[H_POTENTIAL_ENERGY] = pe",
+        "row[H_TOTAL_ENERGY] = ke + ie + pe",
+        "row[H_MOMENTUM_0] = p0",
+        "row[H_MOMENTUM_1] = p1",
+        "row[H_MOMENTUM_2] = p2",
+        "row[H_ANGULAR_MOMENTUM_0] = l0",
+        "row[H_ANGULAR_MOMENTUM_1] = l1",
+        "row[H_ANGULAR_MOMENTUM_2] = l2",
+        "row[H_MAX_DENSITY_CHANGE] = drmax",
+        "row[H_MIN_PAIR_DISTANCE_OVER_H] = qmin",
+        "row[H_MIN_NEIGHBOURS] = nbmin",
+        "row[H_MAX_NEIGHBOURS] = nbmax",
+        "row[H_DAMAGED_FRACTION] = dsum / mtot",
+    )
+    s.dedent()
+    s("")
+
+    # ---------------- the step loop ----------------------------------------------------------
+    s("@njit(cache=True)")
+    s(f"def advance(max_steps, t, t_stop, {', '.join(argument_names(plan))}):")
+    s.indent()
+    s('"""Advance until t_stop or max_steps; returns (steps, t, trip code, particle)."""')
+    s("steps = 0", "code = 0", "bad = -1")
+    s("while steps < max_steps and t < t_stop * (1.0 - 1e-14) and t_stop - t > 1e-300:")
+    s.indent()
+    s(f"rhs(t, {state_args}, {mat_args}, prm)")
+    s(f"dt = time_step({state_args}, {mat_args}, prm)")
+    s("if dt < prm[P_DT_MIN] or not math.isfinite(dt):", "    code = 8", "    break")
+    s("if t + dt > t_stop:", "    dt = t_stop - t", "elif t + 1.5 * dt > t_stop:", "    dt = 0.5 * (t_stop - t)")
+    s(f"save_start({state_args})")
+    if plan.integrator == "predictor_corrector":
+        # Heun: y* = y0 + dt f(y0); y1 = y0 + dt/2 (f(y0) + f(y*))
+        s(f"stage({state_args}, dt, 0.0)")
+        s(f"correct(t + dt, False, {state_args}, {mat_args}, prm{wall_args})")
+        s(f"rhs(t + dt, {state_args}, {mat_args}, prm)")
+        s(f"stage({state_args}, 0.5 * dt, 0.5 * dt)")
+    else:
+        # RK2 midpoint: y1/2 = y0 + dt/2 f(y0); y1 = y0 + dt f(y1/2)
+        s(f"stage({state_args}, 0.5 * dt, 0.0)")
+        s(f"correct(t + 0.5 * dt, False, {state_args}, {mat_args}, prm{wall_args})")
+        s(f"rhs(t + 0.5 * dt, {state_args}, {mat_args}, prm)")
+        s(f"stage({state_args}, 0.0, dt)")
+    s("t += dt")
+    s(f"correct(t, True, {state_args}, {mat_args}, prm{wall_args})")
+    s(f"record(hist[steps], t, dt, {state_args}, prm)")
+    s("steps += 1")
+    s(f"code, bad = guard({state_args}, prm)")
+    s("if code != 0:", "    break")
+    s.dedent()
+    s("return steps, t, code, bad")
+    s.dedent()
+    s("")
+
+    s("@njit(cache=True)")
+    s(f"def evaluate(t, {state_args}, {mat_args}, prm):")
+    s("    \"\"\"One right-hand-side evaluation (initial diagnostics and tests).\"\"\"")
+    s(f"    rhs(t, {state_args}, {mat_args}, prm)")
+    s(f"    return time_step({state_args}, {mat_args}, prm)")
+    return s.text()
+
+
+def _emit_corrected_gradient(s: _Src, D: int):
+    """l <- l M^-1 with M = sum_j V_j (x_j - x_i) (x) grad W (Randles & Libersky 1996)."""
+    if D == 1:
+        s("if abs(mc00) > 1e-12:", "    l00 = l00 / mc00")
+        return
+    if D == 2:
+        s("det = mc00 * mc11 - mc01 * mc10")
+        s("if abs(det) > 1e-6:")
+        s.indent()
+        s("i00 = mc11 / det", "i01 = -mc01 / det", "i10 = -mc10 / det", "i11 = mc00 / det")
+        s(
+            "a00 = l00 * i00 + l01 * i10",
+            "a01 = l00 * i01 + l01 * i11",
+            "a10 = l10 * i00 + l11 * i10",
+            "a11 = l10 * i01 + l11 * i11",
+            "l00 = a00",
+            "l01 = a01",
+            "l10 = a10",
+            "l11 = a11",
+        )
+        s.dedent()
+        return
+    s(
+        "det = mc00 * (mc11 * mc22 - mc12 * mc21) - mc01 * (mc10 * mc22 - mc12 * mc20) + mc02 * (mc10 * mc21 - mc11 * mc20)"
+    )
+    s("if abs(det) > 1e-6:")
+    s.indent()
+    s(
+        "i00 = (mc11 * mc22 - mc12 * mc21) / det",
+        "i01 = (mc02 * mc21 - mc01 * mc22) / det",
+        "i02 = (mc01 * mc12 - mc02 * mc11) / det",
+        "i10 = (mc12 * mc20 - mc10 * mc22) / det",
+        "i11 = (mc00 * mc22 - mc02 * mc20) / det",
+        "i12 = (mc02 * mc10 - mc00 * mc12) / det",
+        "i20 = (mc10 * mc21 - mc11 * mc20) / det",
+        "i21 = (mc01 * mc20 - mc00 * mc21) / det",
+        "i22 = (mc00 * mc11 - mc01 * mc10) / det",
+    )
+    for a in range(3):
+        for b in range(3):
+            s(f"a{a}{b} = l{a}0 * i0{b} + l{a}1 * i1{b} + l{a}2 * i2{b}")
+    for a in range(3):
+        for b in range(3):
+            s(f"l{a}{b} = a{a}{b}")
+    s.dedent()
+
+
+# ---------------------------------------------------------------------------------------------
+def generated_dir() -> Path:
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(tempfile.gettempdir(), "sphlab-numba")
+    d = Path(base) / "sphlab_plans"
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def load_plan_module(plan: Plan):
+    """Write (once, atomically) and import the plan's generated module."""
+    name = f"sphlab_plan_{plan.key}_{core_hash()}"
+    if name in sys.modules:
+        return sys.modules[name]
+    path = generated_dir() / f"{name}.py"
+    if not path.exists():
+        src = generate(plan)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(src)
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod

@@ -1,0 +1,168 @@
+"""Smoothing kernels W(r, h) = sigma_D / h^D * w(q), q = r/h.
+
+Each kernel is a pair of module-level jitted functions ``w(q)`` and ``dwdq(q)`` (un-normalised),
+a support radius in units of h and the normalisation sigma_D for D = 1, 2, 3.  The generated hot
+loop imports exactly one kernel.
+
+* cubic_spline: M4 B-spline, support 2h (Monaghan & Lattanzio 1985).
+* quintic_spline: M6, support 3h (Morris 1996).
+* wendland_c2, wendland_c4: Wendland (1995) functions with support 2h (Dehnen & Aly 2012);
+  in 1D the C2/C4 functions of the 1D family (Wendland psi_{1,1}, psi_{1,2}).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from numba import njit
+
+
+@njit(cache=True)
+def cubic_spline_w(q):
+    if q < 1.0:
+        return 1.0 - 1.5 * q * q + 0.75 * q * q * q
+    if q < 2.0:
+        t = 2.0 - q
+        return 0.25 * t * t * t
+    return 0.0
+
+
+@njit(cache=True)
+def cubic_spline_dwdq(q):
+    if q < 1.0:
+        return -3.0 * q + 2.25 * q * q
+    if q < 2.0:
+        t = 2.0 - q
+        return -0.75 * t * t
+    return 0.0
+
+
+@njit(cache=True)
+def quintic_spline_w(q):
+    t3 = 3.0 - q if q < 3.0 else 0.0
+    t2 = 2.0 - q if q < 2.0 else 0.0
+    t1 = 1.0 - q if q < 1.0 else 0.0
+    return t3**5 - 6.0 * t2**5 + 15.0 * t1**5
+
+
+@njit(cache=True)
+def quintic_spline_dwdq(q):
+    t3 = 3.0 - q if q < 3.0 else 0.0
+    t2 = 2.0 - q if q < 2.0 else 0.0
+    t1 = 1.0 - q if q < 1.0 else 0.0
+    return -5.0 * t3**4 + 30.0 * t2**4 - 75.0 * t1**4
+
+
+# Wendland functions in s = q/2 (support 2h); 2D/3D family.
+@njit(cache=True)
+def wendland_c2_w(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    return t * t * t * t * (1.0 + 4.0 * s)
+
+
+@njit(cache=True)
+def wendland_c2_dwdq(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    return 0.5 * (-20.0 * s * t * t * t)
+
+
+@njit(cache=True)
+def wendland_c4_w(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    t6 = t * t * t * t * t * t
+    return t6 * (1.0 + 6.0 * s + 35.0 / 3.0 * s * s)
+
+
+@njit(cache=True)
+def wendland_c4_dwdq(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    t5 = t * t * t * t * t
+    return 0.5 * (-56.0 / 3.0 * s * t5 * (1.0 + 5.0 * s))
+
+
+# 1D Wendland family
+@njit(cache=True)
+def wendland_c2_1d_w(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    return t * t * t * (1.0 + 3.0 * s)
+
+
+@njit(cache=True)
+def wendland_c2_1d_dwdq(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    return 0.5 * (-12.0 * s * t * t)
+
+
+@njit(cache=True)
+def wendland_c4_1d_w(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    t5 = t * t * t * t * t
+    return t5 * (1.0 + 5.0 * s + 8.0 * s * s)
+
+
+@njit(cache=True)
+def wendland_c4_1d_dwdq(q):
+    s = 0.5 * q
+    if s >= 1.0:
+        return 0.0
+    t = 1.0 - s
+    t4 = t * t * t * t
+    return 0.5 * (-14.0 * s * t4 * (1.0 + 4.0 * s))
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """A kernel: names of its jitted functions, support radius (units of h), sigma_D."""
+
+    name: str
+    support: float
+    sigma: dict  # dim -> normalisation (times 1/h^dim)
+
+    def funcs(self, dim: int) -> tuple[str, str]:
+        """Names of (w, dwdq) in this module for a dimension."""
+        base = self.name
+        if dim == 1 and base.startswith("wendland"):
+            base = base + "_1d"
+        return f"{base}_w", f"{base}_dwdq"
+
+    def w(self, q, h, dim):
+        """W(r = q h, h) in Python (tests and setup)."""
+        f = globals()[self.funcs(dim)[0]]
+        return self.sigma[dim] / h**dim * f(q)
+
+    def dwdr(self, q, h, dim):
+        f = globals()[self.funcs(dim)[1]]
+        return self.sigma[dim] / h ** (dim + 1) * f(q)
+
+
+KERNELS = {
+    "cubic_spline": Kernel("cubic_spline", 2.0, {1: 2.0 / 3.0, 2: 10.0 / (7.0 * math.pi), 3: 1.0 / math.pi}),
+    "quintic_spline": Kernel(
+        "quintic_spline", 3.0, {1: 1.0 / 120.0, 2: 7.0 / (478.0 * math.pi), 3: 1.0 / (120.0 * math.pi)}
+    ),
+    # Wendland normalisations are for support H = 2h: sigma/H^D rewritten as sigma'/h^D
+    "wendland_c2": Kernel("wendland_c2", 2.0, {1: 5.0 / 8.0, 2: 7.0 / (4.0 * math.pi), 3: 21.0 / (16.0 * math.pi)}),
+    "wendland_c4": Kernel("wendland_c4", 2.0, {1: 3.0 / 4.0, 2: 9.0 / (4.0 * math.pi), 3: 495.0 / (256.0 * math.pi)}),
+}

@@ -1,0 +1,586 @@
+"""Run a scenario: set up particles, advance the generated loop in chunks, write HDF5.
+
+The core advances in chunks of steps (about half a second of wall time each) and returns to Python
+between them for progress, cancellation, snapshots and guards: signals do not reach a running Numba
+loop.  A guard trip or a non-finite value ends the run with a diagnostic naming the particle, the
+quantity and the time; every snapshot written so far stays readable.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import resource
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from . import __version__
+from .codegen import H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, _state_arrays, argument_names, load_plan_module
+from .eos import EOS_KIND_ID, N_EOS_PARAMS, eos_row
+from .kernels import KERNELS
+from .particles import build_particles
+from .schema.plan import Plan, resolve_plan
+from .schema.scenario import Scenario
+
+SERIES = {
+    "time": (),
+    "dt": (),
+    "kinetic_energy": (),
+    "internal_energy": (),
+    "potential_energy": (),
+    "total_energy": (),
+    "momentum": (3,),
+    "angular_momentum": (3,),
+    "max_density_change": (),
+    "min_pair_distance_over_h": (),
+    "min_neighbours": (),
+    "max_neighbours": (),
+    "damaged_fraction": (),
+    "wall_seconds": (),
+}
+
+
+class RunControl:
+    """Hooks between chunks; subclass or pass callables."""
+
+    def __init__(
+        self,
+        on_progress: Callable[[dict], None] | None = None,
+        on_snapshot: Callable[[int, float], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ):
+        self._p, self._s, self._x = on_progress, on_snapshot, should_stop
+
+    def on_progress(self, info: dict) -> None:
+        if self._p:
+            self._p(info)
+
+    def on_snapshot(self, index: int, time: float) -> None:
+        if self._s:
+            self._s(index, time)
+
+    def should_stop(self) -> bool:
+        return bool(self._x and self._x())
+
+
+@dataclass
+class RunResult:
+    status: str
+    n_particles: int
+    steps: int
+    time: float
+    snapshots: int
+    cost: dict
+    accuracy: dict
+    plan: dict
+    diagnostic: dict | None = None
+    error: str | None = None
+    resumed_from: str | None = None
+    out_path: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class Simulation:
+    """Particle state for one plan, in cell-sorted order (``pid`` maps back to the input order)."""
+
+    sc: Scenario
+    plan: Plan
+    mod: Any
+    arrays: dict[str, np.ndarray]
+    pid: np.ndarray
+    t: float = 0.0
+    step: int = 0
+    hist: np.ndarray = field(default_factory=lambda: np.zeros((0, len(HISTORY))))
+
+    @property
+    def n(self) -> int:
+        return len(self.pid)
+
+    def args(self) -> list:
+        return [self.arrays[k] for k in argument_names(self.plan)]
+
+    def state_args(self) -> list:
+        return [self.arrays[k] for k in _state_arrays(self.plan)]
+
+    def material_args(self) -> list:
+        return [self.arrays[k] for k in MATERIAL_ARRAYS]
+
+    def evaluate(self) -> float:
+        """One right-hand side at the current state (fills p, cs, derivatives); returns dt."""
+        return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
+
+    def advance(self, max_steps: int, t_stop: float) -> tuple[int, int, int]:
+        if len(self.hist) < max_steps:
+            self.hist = np.zeros((max_steps, len(HISTORY)))
+            self.arrays["hist"] = self.hist
+        steps, t, code, bad = self.mod.advance(max_steps, self.t, t_stop, *self.args())
+        self.t = t
+        self.step += steps
+        return steps, code, bad
+
+    def reorder(self):
+        """Sort particles by cell (cache locality): permutes every per-particle array."""
+        from .neighbours import build_cells, grid_for
+
+        a = self.arrays
+        hmax = float(a["h"].max())
+        lo, size, ncell = grid_for(a["x"], KERNELS[self.plan.kernel].support * hmax, *a["prm"][[P["periodic_lo"], P["periodic_hi"]]])
+        _, order, _ = build_cells(a["x"], lo, size, ncell)
+        n = self.n
+        for k, arr in a.items():
+            if isinstance(arr, np.ndarray) and arr.ndim >= 1 and arr.shape[0] == n and not k.startswith("mat_"):
+                a[k] = np.ascontiguousarray(arr[order])
+        self.pid = self.pid[order]
+
+    def field(self, name: str) -> np.ndarray:
+        """A snapshot field in the original particle order."""
+        a = self.arrays
+        inv = np.empty_like(self.pid)
+        inv[self.pid] = np.arange(self.n)
+        D = self.sc.dim
+        src = {
+            "position": "x",
+            "velocity": "v",
+            "density": "rho",
+            "pressure": "p",
+            "internal_energy": "e",
+            "smoothing_length": "h",
+            "mass": "m",
+            "material_id": "mat",
+            "sound_speed": "cs",
+            "deviatoric_stress": "S",
+            "plastic_strain": "eps_p",
+            "active_flaws": "n_act",
+        }
+        if name == "damage":
+            return np.minimum(a["dmg"][inv], 1.0) ** D
+        if name == "damage_root":
+            return a["dmg"][inv]
+        return a[src[name]][inv]
+
+
+def _materials(sc: Scenario, names: list[str]) -> dict[str, np.ndarray]:
+    from .fracture.damage import GROWTH_LAW
+
+    k = len(names)
+    out = {
+        "mat_eos_kind": np.zeros(k, dtype=np.int64),
+        "mat_eos": np.zeros((k, N_EOS_PARAMS)),
+        "mat_mu": np.zeros(k),
+        "mat_Y": np.zeros(k),
+        "mat_yform": np.zeros(k, dtype=np.int64),
+        "mat_K": np.zeros(k),
+        "mat_law": np.full(k, -1, dtype=np.int64),
+        "mat_cg": np.zeros(k),
+        "mat_dmgS": np.ones(k, dtype=np.int64),
+    }
+    for i, name in enumerate(names):
+        m = sc.materials[name]
+        out["mat_eos_kind"][i] = EOS_KIND_ID[m.eos.kind]
+        out["mat_eos"][i] = eos_row(m.eos)
+        out["mat_mu"][i] = m.shear_modulus()
+        out["mat_K"][i] = m.bulk_modulus()
+        if m.strength.kind == "von_mises":
+            out["mat_Y"][i] = m.strength.yield_stress
+            out["mat_yform"][i] = 0 if m.strength.yield_form == "radial_return" else 1
+        if m.fracture.kind == "grady_kipp":
+            out["mat_law"][i] = GROWTH_LAW[m.fracture.growth_law]
+            out["mat_cg"][i] = m.fracture.crack_speed_factor
+            out["mat_dmgS"][i] = 1 if m.fracture.damage_acts_on_shear else 0
+    return out
+
+
+def _parameters(sc: Scenario, x: np.ndarray, h: np.ndarray) -> np.ndarray:
+    prm = np.zeros(len(PRM))
+    ph = sc.physics
+    av = ph.artificial_viscosity
+    if av.kind == "monaghan":
+        prm[P["alpha"]], prm[P["beta"]], prm[P["eta2"]] = av.alpha, av.beta, av.eta2
+    if ph.artificial_stress.kind != "none":
+        prm[P["as_eps"]], prm[P["as_n"]] = ph.artificial_stress.epsilon, ph.artificial_stress.n
+    if ph.xsph.kind != "none":
+        prm[P["xsph_eps"]] = ph.xsph.epsilon
+    if ph.gravity.kind != "none":
+        for a, g in enumerate(ph.gravity.g):
+            prm[P[f"g{a}"]] = g
+    it = sc.integrator
+    prm[P["courant"]], prm[P["force_factor"]], prm[P["damage_factor"]] = it.courant, it.force_factor, it.damage_factor
+    prm[P["dt_max"]] = it.dt_max or 0.0
+    prm[P["fixed_dt"]] = it.fixed_dt or 0.0
+    if sc.boundaries.periodic_x is not None:
+        prm[P["periodic_lo"]], prm[P["periodic_hi"]] = sc.boundaries.periodic_x
+    g = sc.guards
+    prm[P["min_nb"]], prm[P["max_nb"]] = g.min_neighbours, g.max_neighbours
+    lo = x.min(axis=0)
+    hi = x.max(axis=0)
+    mid = 0.5 * (lo + hi)
+    half = 0.5 * (hi - lo) + 2.0 * h.max()
+    for a in range(3):
+        if a < sc.dim:
+            prm[P[f"box_lo{a}"]] = mid[a] - g.domain_scale * half[a]
+            prm[P[f"box_hi{a}"]] = mid[a] + g.domain_scale * half[a]
+        else:
+            prm[P[f"box_lo{a}"]], prm[P[f"box_hi{a}"]] = -np.inf, np.inf
+    return prm
+
+
+def setup(sc: Scenario) -> Simulation:
+    """Particles, material tables, flaws and work arrays for the scenario's plan."""
+    plan = resolve_plan(sc)
+    mod = load_plan_module(plan)
+    ps = build_particles(sc)
+    n, D = ps.n, sc.dim
+    a: dict[str, np.ndarray] = {}
+    a["x"], a["v"], a["rho"], a["e"], a["h"], a["m"], a["mat"] = ps.x, ps.v, ps.rho, ps.e, ps.h, ps.m, ps.mat
+    z1 = lambda: np.zeros(n)  # noqa: E731
+    for k in ("p", "cs", "rmin", "mumax", "drhodt", "dedt", "rho0", "e0", "f_drhodt", "f_dedt"):
+        a[k] = z1()
+    a["nnb"] = np.zeros(n, dtype=np.int64)
+    for k in ("dxdt", "dvdt", "x0", "v0", "f_dxdt", "f_dvdt"):
+        a[k] = np.zeros((n, D))
+    if plan.variable_h:
+        a["dhdt"], a["h0"], a["f_dhdt"] = z1(), z1(), z1()
+    if plan.strength:
+        a["S"] = np.ascontiguousarray(ps.S)
+        for k in ("tau", "gradv", "dSdt", "S0", "f_dSdt"):
+            a[k] = np.zeros((n, D, D))
+    if plan.plasticity:
+        a["eps_p"] = z1()
+    if plan.artificial_stress:
+        a["R"] = np.zeros((n, D, D))
+        a["dp"] = ps.dp
+    if plan.balsara:
+        a["bal"] = np.ones(n)
+    if plan.fracture:
+        from .fracture.flaws import make_flaw_table
+
+        bodies = []
+        for bi, b in enumerate(sc.bodies):
+            mat = sc.materials[b.material]
+            if mat.fracture.kind == "grady_kipp" and b.flaws:
+                idx = np.nonzero(ps.body == bi)[0]
+                bodies.append((idx, ps.body_measure[bi], mat.fracture.weibull_k, mat.fracture.weibull_m))
+        table = make_flaw_table(bodies, n, D, sc.seed)
+        a["flaws"] = np.ascontiguousarray(table.thresholds)
+        a["n_flaws"] = table.n_flaws.astype(np.int64)
+        a["n_act"] = np.zeros(n, dtype=np.int64)
+        for k in ("dmg", "ddmgdt", "dmg0", "f_ddmgdt"):
+            a[k] = z1()
+    if plan.kinematic:
+        a["kin"], a["kin_v"], a["kin_c"], a["kin_w"] = ps.kin, ps.kin_v, ps.kin_c, ps.kin_w
+    a.update(_materials(sc, ps.material_names))
+    a["prm"] = _parameters(sc, ps.x, ps.h)
+    if plan.walls:
+        a["wall_p"] = np.array([w.point for w in sc.boundaries.walls], float)
+        nrm = np.array([w.normal for w in sc.boundaries.walls], float)
+        a["wall_n"] = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
+    a["hist"] = np.zeros((1, len(HISTORY)))
+    sim = Simulation(sc=sc, plan=plan, mod=mod, arrays=a, pid=np.arange(n))
+    sim.hist = a["hist"]
+    sim.reorder()
+    return sim
+
+
+# ---------------------------------------------------------------------------------------------
+def _snapshot_fields(sim: Simulation) -> dict[str, tuple]:
+    D = sim.sc.dim
+    wanted = sim.sc.output.fields or list(sim.plan.fields())
+    shapes = {"position": (D,), "velocity": (D,), "deviatoric_stress": (D, D)}
+    out = {f: shapes.get(f, ()) for f in sim.plan.fields() if f in wanted}
+    # restart needs the full state, whatever the user asked to see
+    for f in ("position", "velocity", "density", "internal_energy", "smoothing_length"):
+        out.setdefault(f, shapes.get(f, ()))
+    if sim.plan.strength:
+        out.setdefault("deviatoric_stress", (D, D))
+    if sim.plan.plasticity:
+        out.setdefault("plastic_strain", ())
+    if sim.plan.fracture:
+        out["damage_root"] = ()
+        out["active_flaws"] = ()
+    return out
+
+
+def _diagnostic(sim: Simulation, code: int, bad: int) -> dict:
+    quantity = TRIPS.get(code, f"code {code}")
+    a = sim.arrays
+    info: dict[str, Any] = {"quantity": quantity, "time": sim.t, "step": sim.step}
+    if bad >= 0:
+        pid = int(sim.pid[bad])
+        xb = a["x"][bad]
+        r = np.sqrt(np.sum((a["x"] - xb) ** 2, axis=1))
+        supp = KERNELS[sim.plan.kernel].support * a["h"][bad]
+        nb = np.nonzero((r < supp) & (np.arange(sim.n) != bad))[0]
+        info["particles"] = [pid]
+        info["neighbours"] = sorted(int(sim.pid[j]) for j in nb[:64])
+        vals = {}
+        for f, key in (("position", "x"), ("velocity", "v"), ("density", "rho"), ("internal_energy", "e"), ("smoothing_length", "h"), ("pressure", "p")):
+            vals[f] = np.asarray(a[key][bad]).tolist()
+        info["values"] = json.loads(json.dumps(vals, default=float).replace("NaN", "null").replace("Infinity", "null"))
+        info["message"] = f"{quantity} tripped at particle {pid} at t = {sim.t:.6g} s (step {sim.step})"
+    else:
+        info["particles"] = []
+        info["message"] = f"{quantity} at t = {sim.t:.6g} s (step {sim.step})"
+    return info
+
+
+def _series_rows(hist: np.ndarray, wall_per_step: float) -> dict[str, np.ndarray]:
+    rows = {}
+    for name in SERIES:
+        if name == "momentum":
+            rows[name] = hist[:, [H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
+        elif name == "angular_momentum":
+            rows[name] = hist[:, [H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
+        elif name == "wall_seconds":
+            rows[name] = np.full(len(hist), wall_per_step)
+        else:
+            rows[name] = hist[:, H[name]]
+    return rows
+
+
+def _initial_row(sim: Simulation) -> np.ndarray:
+    row = np.zeros(len(HISTORY))
+    sim.mod.record(row, sim.t, 0.0, *sim.state_args(), sim.arrays["prm"])
+    return row
+
+
+def _restore(sim: Simulation, path: Path) -> tuple[float, int, int]:
+    """Load the last complete snapshot of an earlier attempt (full float64 state)."""
+    from .io import ResultReader
+
+    with ResultReader(path) as rd:
+        k = rd.n_snapshots - 1
+        if k < 0:
+            raise ValueError(f"{path}: no complete snapshot to resume from")
+        st = rd.load_state(k)
+        t = float(rd.times()[k])
+        step = int(rd.steps()[k])
+    a = sim.arrays
+    order = sim.pid
+    mapping = {
+        "position": "x",
+        "velocity": "v",
+        "density": "rho",
+        "internal_energy": "e",
+        "smoothing_length": "h",
+        "deviatoric_stress": "S",
+        "plastic_strain": "eps_p",
+        "damage_root": "dmg",
+        "active_flaws": "n_act",
+    }
+    for f, key in mapping.items():
+        if key in a and f in st:
+            a[key][:] = np.asarray(st[f])[order].astype(a[key].dtype)
+    sim.t, sim.step = t, step
+    return t, step, k
+
+
+def run_scenario(
+    scenario: Scenario,
+    out_path: Path | str,
+    *,
+    control: RunControl | None = None,
+    resume_from: Path | str | None = None,
+    attrs: dict | None = None,
+) -> RunResult:
+    """Run ``scenario`` and write its HDF5 result to ``out_path``."""
+    from .io import ResultWriter, write_xdmf
+
+    control = control or RunControl()
+    out_path = Path(out_path)
+    sc = scenario
+    wall0 = time.perf_counter()
+    sim = setup(sc)
+    setup_s = time.perf_counter() - wall0
+    # compile (or load from cache) every function of the plan before timing the steps
+    tc = time.perf_counter()
+    dt0 = sim.evaluate()
+    sim.advance(0, sim.t)
+    compile_s = time.perf_counter() - tc
+    resumed = None
+    snap_index = 0
+    if resume_from is not None:
+        _restore(sim, Path(resume_from))
+        resumed = str(resume_from)
+        dt0 = sim.evaluate()
+    else:
+        sim.evaluate()
+    row0 = _initial_row(sim)
+    fields = _snapshot_fields(sim)
+    plan_d = sim.plan.model_dump()
+    plan_d["key"] = sim.plan.key
+    plan_d["effects"] = sim.plan.effects()
+    root_attrs = {"code_version": __version__, "resumed_from": resumed or "", "start_time": sim.t, "start_step": sim.step}
+    root_attrs.update(attrs or {})
+    writer = ResultWriter(
+        out_path,
+        scenario_json=sc.model_dump_json(),
+        plan=plan_d,
+        n_particles=sim.n,
+        dim=sc.dim,
+        fields=fields,
+        precision=sc.output.precision,
+        series_fields=SERIES,
+        fragments=sim.plan.fracture and sc.output.fragments,
+        attrs=root_attrs,
+    )
+    out_s = 0.0
+
+    def snapshot():
+        nonlocal snap_index, out_s
+        t0 = time.perf_counter()
+        arrays = {f: sim.field(f) for f in fields}
+        writer.write_snapshot(sim.step, sim.t, arrays)
+        if sim.plan.fracture and sc.output.fragments:
+            from .fracture.fragments import find_fragments
+
+            fr = find_fragments(
+                arrays["position"], arrays["mass"] if "mass" in arrays else sim.field("mass"),
+                arrays["velocity"], sim.field("damage"),
+                KERNELS[sim.plan.kernel].support * float(np.median(sim.arrays["h"])),
+            )
+            writer.write_fragments(
+                snap_index, count=fr.count, masses=fr.masses, com_velocities=fr.com_velocities,
+                largest_fraction=fr.largest_fraction,
+            )
+        out_s += time.perf_counter() - t0
+        control.on_snapshot(snap_index, sim.t)
+        snap_index += 1
+
+    E0 = row0[H["total_energy"]]
+    e_scale = abs(row0[H["kinetic_energy"]]) + abs(row0[H["internal_energy"]]) + abs(row0[H["potential_energy"]])
+    p_scale = float(np.sum(sim.arrays["m"] * np.sqrt(np.sum(sim.arrays["v"] ** 2, axis=1))))
+    com = np.sum(sim.arrays["m"][:, None] * sim.arrays["x"], axis=0) / np.sum(sim.arrays["m"])
+    rel = sim.arrays["x"] - com
+    l_scale = float(np.sum(sim.arrays["m"] * np.sqrt(np.sum(rel**2, axis=1)) * np.sqrt(np.sum(sim.arrays["v"] ** 2, axis=1))))
+    P0 = row0[[H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
+    L0 = row0[[H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
+    writer.append_series(_series_rows(row0[None, :], 0.0))
+    snapshot()
+
+    t_end = sc.time.t_end
+    interval = sc.output.snapshot_interval
+    next_snap = min(t_end, (math.floor(sim.t / interval + 1e-9) + 1) * interval)
+    status, diagnostic, error = "succeeded", None, None
+    chunk = 8
+    step_s = 0.0
+    ke_max = abs(row0[H["kinetic_energy"]])
+    max_drho = 0.0
+    energy_error = 0.0
+    last = row0
+    t_begin = sim.t
+    steps_since_sort = 0
+    try:
+        while sim.t < t_end * (1 - 1e-12) and sim.step < sc.time.max_steps:
+            if control.should_stop():
+                status = "cancelled"
+                break
+            n_max = min(chunk, sc.time.max_steps - sim.step)
+            t0 = time.perf_counter()
+            steps, code, bad = sim.advance(n_max, next_snap)
+            el = time.perf_counter() - t0
+            step_s += el
+            if steps:
+                rows = sim.hist[:steps]
+                writer.append_series(_series_rows(rows, el / steps))
+                last = rows[-1]
+                ke_max = max(ke_max, float(rows[:, H["kinetic_energy"]].max()))
+                max_drho = max(max_drho, float(rows[:, H["max_density_change"]].max()))
+                scale = max(e_scale, ke_max, 1e-300)
+                energy_error = max(energy_error, float(np.max(np.abs(rows[:, H["total_energy"]] - E0)) / scale))
+            # adapt the chunk to about half a second of wall time
+            if steps and el > 0:
+                chunk = int(min(max(steps * 0.5 / el, 1), 100000))
+            steps_since_sort += steps
+            if code == 0 and not sim.plan.kinematic and not sim.plan.walls and energy_error > sc.guards.max_energy_error:
+                code, bad = -1, -1
+            if code != 0:
+                if code == -1:
+                    diagnostic = {
+                        "quantity": "energy_error",
+                        "time": sim.t,
+                        "step": sim.step,
+                        "particles": [],
+                        "message": f"relative energy error {energy_error:.3g} exceeds {sc.guards.max_energy_error:g} at t = {sim.t:.6g} s",
+                    }
+                else:
+                    diagnostic = _diagnostic(sim, code, bad)
+                if sc.guards.on_trip == "stop" or code in (1, 2, 3, 4, 5, 6, 8, 12):
+                    status, error = "failed", diagnostic["message"]
+                    break
+            if sim.t >= next_snap * (1 - 1e-12):
+                snapshot()
+                next_snap = min(t_end, next_snap + interval)
+                if steps_since_sort >= 200:
+                    sim.reorder()
+                    steps_since_sort = 0
+            dt_now = float(last[H["dt"]])
+            eta = (t_end - sim.t) / max(sim.t - t_begin, 1e-300) * step_s if sim.t > t_begin else None
+            control.on_progress(
+                {
+                    "step": sim.step,
+                    "time": sim.t,
+                    "t_end": t_end,
+                    "fraction": min(sim.t / t_end, 1.0),
+                    "dt": dt_now,
+                    "wall_seconds": time.perf_counter() - wall0,
+                    "eta_seconds": eta,
+                    "energy_error": energy_error,
+                    "n_particles": sim.n,
+                }
+            )
+        if status == "succeeded" and sim.t < t_end * (1 - 1e-12) and sim.step >= sc.time.max_steps:
+            status, error = "failed", f"time.max_steps = {sc.time.max_steps} reached at t = {sim.t:.6g} s before t_end"
+            diagnostic = {"quantity": "max_steps", "time": sim.t, "step": sim.step, "particles": [], "message": error}
+    except Exception as exc:  # a bug or a resource error: keep what was written
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+        diagnostic = {"quantity": "exception", "time": sim.t, "step": sim.step, "particles": [], "message": error}
+    wall = time.perf_counter() - wall0
+    steps_done = sim.step - (root_attrs["start_step"] or 0)
+    mom = last[[H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
+    ang = last[[H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
+    cost = {
+        "wall_seconds": wall,
+        "compile_seconds": compile_s,
+        "setup_seconds": setup_s,
+        "stepping_seconds": step_s,
+        "output_seconds": out_s,
+        "particle_steps_per_second": sim.n * steps_done / step_s if step_s > 0 else 0.0,
+        "peak_memory_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+        "steps": steps_done,
+    }
+    accuracy = {
+        "energy_error": energy_error,
+        "momentum_drift": float(np.linalg.norm(mom - P0) / p_scale) if p_scale > 0 else float(np.linalg.norm(mom - P0)),
+        "angular_momentum_drift": float(np.linalg.norm(ang - L0) / l_scale) if l_scale > 0 else float(np.linalg.norm(ang - L0)),
+        "max_density_change": max_drho,
+        "reference_error": None,
+    }
+    result = RunResult(
+        status=status,
+        n_particles=sim.n,
+        steps=sim.step,
+        time=sim.t,
+        snapshots=snap_index,
+        cost=cost,
+        accuracy=accuracy,
+        plan=plan_d,
+        diagnostic=diagnostic,
+        error=error,
+        resumed_from=resumed,
+        out_path=str(out_path),
+    )
+    writer.set_attrs({"status": status, "cost": cost, "accuracy": accuracy, "diagnostic": diagnostic or {}, "error": error or ""})
+    writer.close()
+    try:
+        write_xdmf(out_path)
+    except Exception:  # the sidecar is a convenience; the HDF5 file is the result
+        pass
+    return result
