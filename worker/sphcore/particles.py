@@ -75,6 +75,18 @@ def _bounds(shape, dim):
     return c - half, c + half, c
 
 
+def cantilever_mode(x: np.ndarray, length: float) -> np.ndarray:
+    """First bending mode of a clamped-free beam, normalised to 1 at x = L (Gray et al. 2001)."""
+    kl = 1.87510407
+    k = kl / length
+    M = math.sin(kl) + math.sinh(kl)
+    N = math.cos(kl) + math.cosh(kl)
+    Q = 2.0 * (math.cos(kl) * math.sinh(kl) - math.sin(kl) * math.cosh(kl))
+    xs = np.clip(x, 0.0, None)
+    f = (M * (np.cos(k * xs) - np.cosh(k * xs)) - N * (np.sin(k * xs) - np.sinh(k * xs))) / Q
+    return f
+
+
 def shape_centre(shape, dim) -> np.ndarray:
     lo, hi, c = _bounds(shape, dim)
     return c if c is not None else 0.5 * (lo + hi)
@@ -145,6 +157,8 @@ def build_particles(sc: Scenario) -> ParticleSet:
         rel = np.zeros((n, 3))
         rel[:, :dim] = pts - c
         vel = np.tile(v0, (n, 1)) + np.cross(w, rel)[:, :dim]
+        if b.velocity_mode is not None:
+            vel[:, 1] += cantilever_mode(pts[:, 0] - b.velocity_mode.clamp_x, b.velocity_mode.length) * b.velocity_mode.tip_velocity
         if b.internal_energy is not None:
             e0 = b.internal_energy
         elif b.pressure is not None and mat.eos.kind == "ideal_gas":

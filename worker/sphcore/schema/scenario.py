@@ -264,6 +264,19 @@ class Ring(Strict):
 Shape = Annotated[Union[Box, Sphere, Cylinder, Ring], Field(discriminator="kind")]
 
 
+class CantileverMode(Strict):
+    """Initial transverse velocity of the first bending mode of a clamped plate (Gray et al. 2001).
+
+    v_y(x) = v_tip [M (cos kx - cosh kx) - N (sin kx - sinh kx)] / Q with x measured from the clamp,
+    k L = 1.87510, M = sin kL + sinh kL, N = cos kL + cosh kL, Q = 2 (cos kL sinh kL - sin kL cosh kL).
+    """
+
+    kind: Literal["cantilever_first_mode"] = "cantilever_first_mode"
+    clamp_x: Coord = Field(description="x of the clamped end [m]")
+    length: Length = Field(description="free length L [m]")
+    tip_velocity: Speed = Field(description="transverse velocity at x = L [m/s]")
+
+
 class Body(Strict):
     """A body: a shape filled with particles on a cubic lattice of spacing ``dx``."""
 
@@ -274,6 +287,7 @@ class Body(Strict):
     angular_velocity: list[Annotated[float, Field(ge=-1e9, le=1e9)]] | None = Field(
         None, description="angular velocity about the shape centre [rad/s]: [w_z] in 2D, [wx, wy, wz] in 3D"
     )
+    velocity_mode: CantileverMode | None = Field(None, description="added initial velocity field (2D/3D)")
     internal_energy: SpecificEnergy | None = Field(None, description="initial specific internal energy [J/kg]")
     pressure: float | None = Field(None, ge=-1e13, le=1e13, description="initial pressure [Pa] (gases: sets e)")
     initial_deviatoric_stress: list[list[Stress]] | None = Field(
@@ -460,6 +474,8 @@ class Scenario(Strict):
                 raise ValueError(f"{where}.shape.length: a ring in 3D needs an axial length")
             if b.velocity is not None and len(b.velocity) != d:
                 raise ValueError(f"{where}.velocity: needs {d} entries for dim={d}, got {len(b.velocity)}")
+            if b.velocity_mode is not None and d == 1:
+                raise ValueError(f"{where}.velocity_mode: needs dim 2 or 3")
             if b.angular_velocity is not None:
                 want = {1: 0, 2: 1, 3: 3}[d]
                 if len(b.angular_velocity) != want:

@@ -1,0 +1,278 @@
+"""HDF5 results: round trip, live SWMR reader, SIGKILLed writer, float32, XDMF, restart state."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from sphcore.io import ResultReader, ResultWriter, summary, write_xdmf
+
+N = 50
+SCENARIO = json.dumps({"name": "io-test", "dim": 2, "materials": {"basalt": {"preset": "basalt"}}})
+PLAN = {"dim": 2, "kernel": "cubic_spline", "strength": True}
+
+
+def fields_for(dim):
+    return {
+        "position": (dim,),
+        "velocity": (dim,),
+        "density": (),
+        "pressure": (),
+        "mass": (),
+        "material_id": (),
+        "deviatoric_stress": (dim, dim),
+        "damage": (),
+    }
+
+
+def series_for(dim):
+    return {"time": (), "dt": (), "kinetic_energy": (), "internal_energy": (), "total_energy": (),
+            "momentum": (dim,), "angular_momentum": (3,), "wall_seconds": ()}
+
+
+def snapshot_arrays(k, dim, n=N):
+    """Deterministic, snapshot-dependent values that are not exactly representable in float32."""
+    rng = np.random.default_rng(1000 + k)
+    out = {name: rng.standard_normal((n, *shape)) * (1.0 + 1.0 / 3.0) for name, shape in fields_for(dim).items()}
+    out["material_id"] = (np.arange(n) + k) % 3
+    return out
+
+
+def series_rows(start, rows, dim):
+    r = np.arange(start, start + rows, dtype=np.float64)
+    return {"time": 1e-3 * r, "dt": np.full(rows, 1e-3), "kinetic_energy": np.sin(r), "internal_energy": np.cos(r),
+            "total_energy": 1.0 + 1e-4 * r, "momentum": np.outer(r, np.arange(dim)), "angular_momentum": np.outer(r, [0, 0, 1.0]),
+            "wall_seconds": 0.01 * r}
+
+
+def make_writer(path, dim=2, precision="float64", fragments=True, attrs=None):
+    return ResultWriter(
+        path, scenario_json=SCENARIO, plan=PLAN, n_particles=N, dim=dim, fields=fields_for(dim),
+        precision=precision, series_fields=series_for(dim), fragments=fragments,
+        attrs=attrs if attrs is not None else {"code_version": "deadbeef", "attempt": 2, "resumed_from": None,
+                                               "tags": ["impact", "basalt"]},
+    )
+
+
+def assert_snapshot(got, k, dim, dtype=np.float64):
+    want = snapshot_arrays(k, dim)
+    assert set(got) == set(want)
+    for name, a in want.items():
+        expected = a.astype(np.int32) if name == "material_id" else a.astype(dtype)
+        assert got[name].dtype == expected.dtype, name
+        np.testing.assert_array_equal(got[name], expected, err_msg=name)
+
+
+def write_run(path, dim=2, precision="float64", n_snap=3):
+    with make_writer(path, dim=dim, precision=precision) as w:
+        for k in range(n_snap):
+            assert w.write_snapshot(10 * k, 0.01 * k, snapshot_arrays(k, dim)) == k
+            w.append_series(series_rows(10 * k, 10, dim))
+        w.write_fragments(n_snap - 1, count=3, masses=[1.0, 5.0, 2.0],
+                          com_velocities=np.arange(3 * dim, dtype=float).reshape(3, dim), largest_fraction=0.625)
+        w.set_attrs({"status": "running", "diagnostic": {"dt_min": 1e-9}})
+        w.set_attrs({"status": "completed"})
+
+
+# ---------------------------------------------------------------------------------------------
+def test_round_trip_of_every_field_series_fragment_and_attribute(tmp_path):
+    p = tmp_path / "run.h5"
+    write_run(p)
+    with ResultReader(p) as r:
+        assert (r.n_particles, r.dim, r.precision, r.n_snapshots) == (N, 2, "float64", 3)
+        assert r.fields == fields_for(2)
+        np.testing.assert_array_equal(r.steps(), [0, 10, 20])
+        np.testing.assert_array_equal(r.times(), [0.0, 0.01, 0.02])
+        for k in range(3):
+            assert_snapshot(r.snapshot(k), k, 2)
+        assert set(r.snapshot(-1, fields=["density"])) == {"density"}
+        with pytest.raises(IndexError):
+            r.snapshot(3)
+        s = r.series()
+        want = series_rows(0, 30, 2)
+        assert set(s) == set(want)
+        for name, a in want.items():
+            np.testing.assert_array_equal(s[name], a, err_msg=name)
+        fr = r.fragments(2)
+        assert fr["count"] == 3 and fr["largest_fraction"] == 0.625
+        np.testing.assert_array_equal(fr["masses"], [5.0, 2.0, 1.0])  # sorted descending
+        np.testing.assert_array_equal(fr["velocities"], [[2.0, 3.0], [4.0, 5.0], [0.0, 1.0]])  # kept with their masses
+        with pytest.raises(KeyError):
+            r.fragments(0)
+        a = r.attrs
+        assert a["code_version"] == "deadbeef" and a["attempt"] == 2 and a["resumed_from"] is None
+        assert a["tags"] == ["impact", "basalt"]
+        assert a["status"] == "completed" and a["diagnostic"] == {"dt_min": 1e-9}
+        assert r.scenario == json.loads(SCENARIO) and r.plan == PLAN
+
+
+def test_single_row_series_and_validation(tmp_path):
+    p = tmp_path / "run.h5"
+    with make_writer(p) as w:
+        w.append_series({k: v[0] for k, v in series_rows(0, 1, 2).items()})  # one row given without axis 0
+        with pytest.raises(ValueError, match="same number of rows"):
+            bad = series_rows(0, 2, 2)
+            bad["dt"] = np.ones(3)
+            w.append_series(bad)
+        with pytest.raises(ValueError, match="missing fields"):
+            w.write_snapshot(0, 0.0, {"density": np.zeros(N)})
+        arrays = snapshot_arrays(0, 2)
+        arrays["position"] = np.zeros((N, 3))
+        with pytest.raises(ValueError, match="position"):
+            w.write_snapshot(0, 0.0, arrays)
+        with pytest.raises(IndexError):
+            w.write_fragments(0, count=0, masses=[], com_velocities=np.zeros((0, 2)), largest_fraction=0.0)
+    with ResultReader(p) as r:
+        assert r.n_snapshots == 0
+        assert len(r.series()["time"]) == 1
+    with pytest.raises(FileExistsError):  # never clobber a run's file
+        make_writer(p)
+
+
+def test_float32_output_and_restart_refusal(tmp_path):
+    p = tmp_path / "run32.h5"
+    write_run(p, precision="float32", n_snap=2)
+    with ResultReader(p) as r:
+        assert r.precision == "float32"
+        assert_snapshot(r.snapshot(1), 1, 2, dtype=np.float32)
+        assert r.times().dtype == np.float64
+        with pytest.raises(ValueError, match="float64"):
+            r.load_state(1)
+
+
+def test_restart_state_is_float64_exact(tmp_path):
+    p = tmp_path / "run.h5"
+    write_run(p, n_snap=2)
+    with ResultReader(p) as r:
+        state = r.load_state(1)
+    assert state.pop("time") == 0.01 and state.pop("step") == 10
+    assert_snapshot(state, 1, 2)  # bit-identical, float64 (material_id int32)
+
+
+# ---------------------------------------------------------------------------------------------
+# a writer in another process (SWMR: one writer, readers elsewhere)
+CHILD = """
+import sys, time
+sys.path.insert(0, {testdir!r})
+from test_io import make_writer, snapshot_arrays, series_rows
+mode = sys.argv[1]
+w = make_writer({path!r}, dim=3)
+print("ready", flush=True)
+k = 0
+while True:
+    if mode == "step" and sys.stdin.readline().strip() != "go":
+        break
+    w.write_snapshot(k, 0.5 * k, snapshot_arrays(k, 3))
+    w.append_series(series_rows(k, 1, 3))
+    w.set_attrs({{"progress": k}})
+    print(k, flush=True)
+    k += 1
+w.close()
+"""
+
+
+def start_writer(tmp_path, mode):
+    p = tmp_path / "live.h5"
+    script = tmp_path / "child.py"
+    script.write_text(CHILD.format(testdir=str(Path(__file__).parent), path=str(p)))
+    proc = subprocess.Popen([sys.executable, str(script), mode], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    return p, proc
+
+
+def test_reader_follows_a_live_writer(tmp_path):
+    p, proc = start_writer(tmp_path, "step")
+    try:
+        with ResultReader(p) as r:
+            assert r.n_snapshots == 0
+            for k in range(5):
+                proc.stdin.write("go\n")
+                proc.stdin.flush()
+                assert proc.stdout.readline().strip() == str(k)
+                assert r.n_snapshots == k  # nothing new until refresh
+                assert r.refresh() == k + 1
+                assert_snapshot(r.snapshot(k), k, 3)
+                assert r.attrs["progress"] == k
+                np.testing.assert_array_equal(r.series()["time"], 1e-3 * np.arange(k + 1))
+            proc.stdin.write("stop\n")
+            proc.stdin.flush()
+            assert proc.wait(timeout=30) == 0
+            r.refresh()
+            assert r.n_snapshots == 5
+    finally:
+        proc.kill()
+
+
+def test_every_flushed_snapshot_survives_sigkill(tmp_path):
+    p, proc = start_writer(tmp_path, "run")
+    reported = [proc.stdout.readline().strip() for _ in range(6)]
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert reported == [str(k) for k in range(6)]
+    with pytest.raises(OSError):  # a plain open refuses the file (SWMR consistency flag still set)
+        h5py.File(p, "r")
+    with ResultReader(p) as r:
+        n = r.n_snapshots
+        assert n >= 6
+        for k in range(n):
+            assert_snapshot(r.snapshot(k), k, 3)
+        np.testing.assert_array_equal(r.steps(), np.arange(n))
+        assert len(r.series()["time"]) >= 6
+        assert r.attrs["progress"] >= 5
+        state = r.load_state(n - 1)
+        assert state["step"] == n - 1
+
+
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_xdmf_names_every_snapshot_and_field(tmp_path, dim):
+    p = tmp_path / "run.h5"
+    write_run(p, dim=dim, n_snap=3)
+    x = write_xdmf(p)
+    assert x == tmp_path / "run.xdmf"
+    root = ET.parse(x).getroot()
+    assert root.tag == "Xdmf" and root.get("Version") == "3.0"
+    grids = root.findall("./Domain/Grid/Grid")
+    assert len(grids) == 3
+    assert [float(g.find("Time").get("Value")) for g in grids] == [0.0, 0.01, 0.02]
+    comps = {1: ["x"], 2: ["x", "y"]}  # 3-vectors and 3x3 tensors stay whole
+    expected = set()
+    for name, shape in fields_for(dim).items():
+        if shape in ((), (3,), (3, 3)):
+            expected.add(name)
+        elif len(shape) == 1:
+            expected |= {f"{name}_{c}" for c in comps[dim]}
+        else:
+            expected |= {f"{name}_{a}{b}" for a in comps[dim] for b in comps[dim]}
+    with h5py.File(p, "r") as f:
+        for g in grids:
+            assert g.find("Topology").get("TopologyType") == "Polyvertex"
+            assert g.find("Geometry").get("GeometryType") == {1: "X_Y_Z", 2: "XY", 3: "XYZ"}[dim]
+            assert {a.get("Name") for a in g.findall("Attribute")} == expected
+            for item in g.iter("DataItem"):
+                if item.get("Format") == "HDF":
+                    fname, dset = item.text.split(":")
+                    assert fname == "run.h5"
+                    assert f[dset].shape == tuple(int(s) for s in item.get("Dimensions").split())
+
+
+def test_summary(tmp_path):
+    p = tmp_path / "run.h5"
+    write_run(p)
+    s = summary(p)
+    assert (s["n_particles"], s["dim"], s["n_snapshots"]) == (N, 2, 3)
+    assert s["times"] == [0.0, 0.01, 0.02]
+    assert set(s["fields"]) == set(fields_for(2))
+    assert s["series"]["total_energy"]["last"] == pytest.approx(1.0 + 29e-4)
+    assert s["energy_error"] == pytest.approx(29e-4)
+    assert s["fragments"]["count"] == 3 and s["fragments"]["largest_masses"] == [5.0, 2.0, 1.0]
+    assert s["status"] == "completed" and s["diagnostic"] == {"dt_min": 1e-9}
+    assert s["attrs"]["code_version"] == "deadbeef"
+    json.dumps(s)  # printable as JSON

@@ -1,0 +1,1 @@
+"""Brittle fracture after Benz & Asphaug (1995): Weibull flaws, scalar damage, fragments."""

@@ -1,0 +1,180 @@
+"""Per-particle Grady-Kipp / Benz-Asphaug damage kernels, called from the generated SPH loop.
+
+Per particle i and step (B&A95; miluphcuda ``src/internal_forces.cu``, ``src/damage.cu``):
+
+1. sigma_max = largest principal value of the damaged stress sigma = -P_hat I + (1-D) S;
+2. local strain eps = sigma_max / ((1-D) E), E = 9 K mu / (3 K + mu);
+3. n_active = number of the particle's thresholds eps_j < eps; n_active_max = its running maximum;
+4. d = D^(1/dim) grows at ``damage_rate`` (three variants, below) with c_g = ``crack_speed``;
+5. d is capped at (n_active_max / n_flaws)^(1/dim), so D <= n_active_max / n_flaws.
+
+Growth laws for dd/dt, R_s = kernel support radius in all three reference codes:
+  0 ``benz_asphaug``: n_active c_g / R_s            (B&A95 "modified" law; miluphcuda)
+  1 ``fraction``:     (n_active / n_flaws) c_g / R_s (Spheral GradyKippScalarDamage)
+  2 ``cube_root``:    n_active^(1/3) c_g / R_s       (OpenSPH Damage.cpp)
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+GROWTH_LAW = {"benz_asphaug": 0, "fraction": 1, "cube_root": 2}
+
+#: local strain of a fully damaged particle under tension: above every threshold, still finite
+BROKEN_STRAIN = 1.0e300
+
+
+@njit(cache=True, fastmath=False)
+def youngs_modulus(bulk_modulus: float, shear_modulus: float) -> float:
+    """E = 9 K mu / (3 K + mu) (isotropic elasticity; miluphcuda ``config_parameter.cu``)."""
+    return 9.0 * bulk_modulus * shear_modulus / (3.0 * bulk_modulus + shear_modulus)
+
+
+@njit(cache=True, fastmath=False)
+def max_principal_stress_1d(sxx: float) -> float:
+    """The only principal stress in 1-D."""
+    return sxx
+
+
+@njit(cache=True, fastmath=False)
+def max_principal_stress_2d(sxx: float, sxy: float, syy: float, szz: float) -> float:
+    """max(in-plane eigenvalue (sxx+syy)/2 + hypot((sxx-syy)/2, sxy), szz); szz = 0 for plane stress."""
+    in_plane = 0.5 * (sxx + syy) + math.hypot(0.5 * (sxx - syy), sxy)
+    return max(in_plane, szz)
+
+
+@njit(cache=True, fastmath=False)
+def max_principal_stress_3d(sxx: float, sxy: float, sxz: float, syy: float, syz: float, szz: float) -> float:
+    """Largest eigenvalue of the symmetric 3x3 stress, closed form (Smith 1961 trigonometric method).
+
+    With q = tr/3, p = sqrt(|A - qI|_F^2 / 6), r = det((A - qI)/p)/2 = cos(3 phi), the eigenvalues
+    are q + 2p cos(phi + 2 pi l/3), l = 0, 1, 2. The largest one, q + 2p cos(phi), is accurate for
+    r >= 0. For r < 0 it loses half the digits as the two largest eigenvalues merge (r -> -1), so
+    there the smallest one (accurate, well separated by >= sqrt(3) p) is deflated: its eigenvector
+    v is a cross product of rows of A - lambda_3 I, and the answer is the larger eigenvalue of A
+    restricted to the plane normal to v (a 2x2 problem solved with hypot, no cancellation).
+    """
+    off = sxy * sxy + sxz * sxz + syz * syz
+    if off == 0.0:
+        return max(sxx, max(syy, szz))
+    q = (sxx + syy + szz) / 3.0
+    a = sxx - q
+    b = syy - q
+    c = szz - q
+    p = math.sqrt((a * a + b * b + c * c + 2.0 * off) / 6.0)
+    a /= p
+    b /= p
+    c /= p
+    bxy = sxy / p
+    bxz = sxz / p
+    byz = syz / p
+    r = 0.5 * (a * (b * c - byz * byz) - bxy * (bxy * c - byz * bxz) + bxz * (bxy * byz - b * bxz))
+    r = min(1.0, max(-1.0, r))
+    phi = math.acos(r) / 3.0
+    if r >= 0.0:
+        return q + 2.0 * p * math.cos(phi)
+    smallest = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    # eigenvector of the smallest eigenvalue: the longest cross product of two rows of A - smallest I
+    m00 = sxx - smallest
+    m11 = syy - smallest
+    m22 = szz - smallest
+    c01x, c01y, c01z = sxy * syz - sxz * m11, sxz * sxy - m00 * syz, m00 * m11 - sxy * sxy
+    c02x, c02y, c02z = sxy * m22 - sxz * syz, sxz * sxz - m00 * m22, m00 * syz - sxy * sxz
+    c12x, c12y, c12z = m11 * m22 - syz * syz, syz * sxz - sxy * m22, sxy * syz - m11 * sxz
+    n01 = c01x * c01x + c01y * c01y + c01z * c01z
+    n02 = c02x * c02x + c02y * c02y + c02z * c02z
+    n12 = c12x * c12x + c12y * c12y + c12z * c12z
+    if n01 >= n02 and n01 >= n12:
+        vx, vy, vz, norm = c01x, c01y, c01z, math.sqrt(n01)
+    elif n02 >= n12:
+        vx, vy, vz, norm = c02x, c02y, c02z, math.sqrt(n02)
+    else:
+        vx, vy, vz, norm = c12x, c12y, c12z, math.sqrt(n12)
+    vx /= norm
+    vy /= norm
+    vz /= norm
+    # orthonormal basis (u, w) of the plane normal to v
+    if abs(vx) <= abs(vy) and abs(vx) <= abs(vz):
+        ux, uy, uz = 0.0, vz, -vy
+    elif abs(vy) <= abs(vz):
+        ux, uy, uz = -vz, 0.0, vx
+    else:
+        ux, uy, uz = vy, -vx, 0.0
+    norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux /= norm
+    uy /= norm
+    uz /= norm
+    wx, wy, wz = vy * uz - vz * uy, vz * ux - vx * uz, vx * uy - vy * ux
+    aux = sxx * ux + sxy * uy + sxz * uz
+    auy = sxy * ux + syy * uy + syz * uz
+    auz = sxz * ux + syz * uy + szz * uz
+    awx = sxx * wx + sxy * wy + sxz * wz
+    awy = sxy * wx + syy * wy + syz * wz
+    awz = sxz * wx + syz * wy + szz * wz
+    uu = ux * aux + uy * auy + uz * auz
+    uw = wx * aux + wy * auy + wz * auz
+    ww = wx * awx + wy * awy + wz * awz
+    return 0.5 * (uu + ww) + math.hypot(0.5 * (uu - ww), uw)
+
+
+@njit(cache=True, fastmath=False)
+def local_strain(sigma_max: float, damage: float, youngs_modulus: float) -> float:
+    """eps = sigma_max / ((1-D) E) (B&A95; miluphcuda doc); 0 in compression, BROKEN_STRAIN at D >= 1."""
+    if sigma_max <= 0.0:
+        return 0.0
+    if damage >= 1.0:
+        return BROKEN_STRAIN
+    return sigma_max / ((1.0 - damage) * youngs_modulus)
+
+
+@njit(cache=True, fastmath=False)
+def count_active(thresholds_row, n_flaws: int, strain: float) -> int:
+    """Number of thresholds eps_j < strain among the first n_flaws (sorted) entries: binary search."""
+    lo = 0
+    hi = n_flaws
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if thresholds_row[mid] < strain:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, fastmath=False)
+def damage_rate(n_active: int, n_flaws: int, crack_speed: float, support_radius: float, law: int) -> float:
+    """d(D^(1/dim))/dt for ``law`` in GROWTH_LAW (module docstring); 0 without active flaws."""
+    if n_active <= 0:
+        return 0.0
+    growth = crack_speed / support_radius
+    if law == 0:
+        return n_active * growth
+    if law == 1:
+        return (n_active / n_flaws) * growth
+    if law == 2:
+        return n_active ** (1.0 / 3.0) * growth
+    raise ValueError("unknown damage growth law")
+
+
+@njit(cache=True, fastmath=False)
+def damage_cap(n_active_max: int, n_flaws: int, dim: int) -> float:
+    """Cap on D^(1/dim): (n_active_max / n_flaws)^(1/dim) (miluphcuda ``damage.cu``); 0 without flaws."""
+    if n_flaws <= 0:
+        return 0.0
+    return (min(n_active_max, n_flaws) / n_flaws) ** (1.0 / dim)
+
+
+@njit(cache=True, fastmath=False)
+def crack_speed(K: float, mu: float, damage: float, rho: float, factor: float) -> float:
+    """c_g = factor * sqrt((K + 4 mu (1-D)/3) / rho): a fraction of the damaged longitudinal speed."""
+    return factor * math.sqrt((K + 4.0 * mu * (1.0 - damage) / 3.0) / rho)
+
+
+@njit(cache=True, fastmath=False)
+def damaged_pressure(p: float, damage: float) -> float:
+    """P_hat = (1-D) p for p < 0 (damaged material takes no tension), p otherwise (B&A95)."""
+    if p < 0.0:
+        return (1.0 - damage) * p
+    return p
