@@ -276,3 +276,28 @@ def test_summary(tmp_path):
     assert s["status"] == "completed" and s["diagnostic"] == {"dt_min": 1e-9}
     assert s["attrs"]["code_version"] == "deadbeef"
     json.dumps(s)  # printable as JSON
+
+
+def test_series_longer_than_one_chunk_reads_back_in_order(tmp_path):
+    """Thousands of small series appends (one per chunk of steps) read back exactly, live and after close.
+
+    Guards against an HDF5 2.0 behaviour: refreshing one dataset in SWMR mode made later chunks of
+    another dataset read as copies of its first chunk.
+    """
+    from sphcore.io import ResultReader, ResultWriter
+
+    p = tmp_path / "series.h5"
+    w = ResultWriter(p, scenario_json="{}", plan={}, n_particles=2, dim=1, fields={"position": (1,)},
+                     series_fields={"time": ()}, attrs={})
+    w.write_snapshot(0, 0.0, {"position": np.zeros((2, 1))})
+    t = 0
+    live = ResultReader(p)
+    for _ in range(700):
+        w.append_series({"time": np.arange(t, t + 7, dtype=float)})
+        t += 7
+    live.refresh()
+    np.testing.assert_array_equal(live.series()["time"], np.arange(t, dtype=float))
+    w.close()
+    live.close()
+    with ResultReader(p) as r:
+        np.testing.assert_array_equal(r.series()["time"], np.arange(t, dtype=float))

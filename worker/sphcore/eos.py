@@ -73,10 +73,18 @@ def stiffened_gas(rho, e, par):
 
 @njit(cache=True)
 def tillotson_pressure(rho, e, par):
+    """Tillotson pressure with miluphcuda's guard: p = 0 for eta < rho_limit when E < E_cv."""
+    if rho / par[0] < par[11] and e < par[5]:
+        return 0.0
+    return tillotson_branches(rho, e, par)
+
+
+@njit(cache=True)
+def tillotson_branches(rho, e, par):
     """Tillotson (1962) pressure with the compressed, expanded and mixed branches (Melosh 1989).
 
     Cold expanded states (eta < 1, E <= E_iv) keep B mu^2 when ``keep_B`` (miluphcuda) and drop it
-    otherwise (Saito et al. 2008); p = 0 for eta < rho_limit when E < E_cv (miluphcuda guard).
+    otherwise (Saito et al. 2008).  No guard: see :func:`tillotson_pressure`.
     """
     rho0 = par[0]
     A = par[1]
@@ -89,23 +97,17 @@ def tillotson_pressure(rho, e, par):
     alpha = par[8]
     beta = par[9]
     keep_b = par[10]
-    rho_limit = par[11]
     eta = rho / rho0
     mu = eta - 1.0
     omega = e / (E0 * eta * eta) + 1.0
     if eta >= 1.0 or e <= Eiv:
         bmu = B * mu * mu if (eta >= 1.0 or keep_b > 0.5) else 0.0
-        pc = (a + b / omega) * rho * e + A * mu + bmu
-        if eta < rho_limit and e < Ecv:
-            return 0.0
-        return pc
+        return (a + b / omega) * rho * e + A * mu + bmu
     # expanded (eta < 1)
     z = 1.0 / eta - 1.0
     pe = a * rho * e + (b * rho * e / omega + A * mu * math.exp(-beta * z)) * math.exp(-alpha * z * z)
     if e >= Ecv:
         return pe
-    if eta < rho_limit:
-        return 0.0
     bmu = B * mu * mu if keep_b > 0.5 else 0.0
     pc = (a + b / omega) * rho * e + A * mu + bmu
     return ((e - Eiv) * pe + (Ecv - e) * pc) / (Ecv - Eiv)
@@ -113,11 +115,17 @@ def tillotson_pressure(rho, e, par):
 
 @njit(cache=True)
 def tillotson(rho, e, par):
-    """Tillotson p and the isentropic sound speed c^2 = dp/drho|_s, by a central difference along
-    de = (p/rho^2) drho, floored at 1 % of sqrt(A/rho0) (miluphcuda's cs_limit)."""
+    """Tillotson p and the isentropic sound speed c^2 = dp/drho|_s, floored at 1 % of sqrt(A/rho0)
+    (miluphcuda's cs_limit).
+
+    c^2 is a central difference of the unguarded branches along de = (p/rho^2) drho, so that it never
+    straddles the p = 0 guard; a guarded (p = 0) state has the floor speed.
+    """
+    cmin = 0.01 * math.sqrt(par[1] / par[0])
     p = tillotson_pressure(rho, e, par)
+    if rho / par[0] < par[11] and e < par[5]:
+        return p, cmin
     d = 1e-6 * rho
     de = p / (rho * rho) * d
-    c2 = (tillotson_pressure(rho + d, e + de, par) - tillotson_pressure(rho - d, e - de, par)) / (2.0 * d)
-    cmin = 0.01 * math.sqrt(par[1] / par[0])
+    c2 = (tillotson_branches(rho + d, e + de, par) - tillotson_branches(rho - d, e - de, par)) / (2.0 * d)
     return p, math.sqrt(max(c2, cmin * cmin))

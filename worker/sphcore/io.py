@@ -264,7 +264,7 @@ class ResultWriter:
     @staticmethod
     def _append(d: h5py.Dataset, start: int, rows: np.ndarray) -> None:
         d.resize(start + rows.shape[0], axis=0)
-        d.write_direct(rows, dest_sel=np.s_[start : start + rows.shape[0]])
+        d[start : start + rows.shape[0]] = rows  # (write_direct with dest_sel repeats the first chunk in h5py 3.16)
         d.flush()
 
     def write_snapshot(self, step: int, time: float, arrays: Mapping[str, np.ndarray]) -> int:
@@ -378,25 +378,21 @@ class ResultReader:
         self.has_fragments = bool(self._root["fragments"])
         self.scenario = json.loads(f["provenance/scenario_json"][()].decode())
         self.plan = json.loads(f["provenance/plan_json"][()].decode())
-        # refresh order: each commit dataset before the datasets it commits
-        commits = [f["snapshots/time"], f["attr_updates/end"]]
-        if "time" in self.series_fields:
-            commits.append(f["series/time"])
-        if self.has_fragments:
-            commits.append(f["fragments/snapshot"])
-        others = [f[f"snapshots/{k}"] for k in (*self.fields, "step")]
-        others += [f[f"series/{k}"] for k in self.series_fields]
-        others += [f["attr_updates/json"]]
-        if self.has_fragments:
-            others += [f[f"fragments/{k}"] for k in ("masses", "velocities", "offset", "count", "largest_fraction")]
-        self._datasets = commits + [d for d in others if d not in commits]
         self._updates: list[dict] = []
+        self._opened_once = False
         self.refresh()
 
     def refresh(self) -> int:
-        """See what the writer has committed since; returns the snapshot count."""
-        for d in self._datasets:
-            d.refresh()
+        """See what the writer has committed since; returns the snapshot count.
+
+        The file is reopened rather than its datasets refreshed: with HDF5 2.0 (h5py 3.16),
+        ``Dataset.refresh`` on one dataset makes a later read of another return the first chunk's
+        data in place of later chunks (tests/core/test_io.py pins this).
+        """
+        if self._file.id.valid and self._opened_once:
+            self._file.close()
+            self._file = h5py.File(self.path, "r", libver="latest", swmr=True)
+        self._opened_once = True
         f = self._file
         self._n = min(f["snapshots/time"].shape[0], f["snapshots/step"].shape[0])
         ends = f["attr_updates/end"][:]

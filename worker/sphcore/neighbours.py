@@ -41,11 +41,14 @@ def grid_for(x, radius, periodic_lo, periodic_hi):
         ncell[0] = nc
         return lo, length / nc, ncell
     size = radius
-    vol = 1.0
-    for d in range(dim):
-        vol *= (hi[d] - lo[d]) + radius
-    if vol / size**dim > 4.0 * n + 64:
-        size = (vol / (4.0 * n + 64)) ** (1.0 / dim)
+    limit = 4.0 * n + 64
+    while True:  # enlarge cells until the dense grid has O(N) cells
+        total = 1.0
+        for d in range(dim):
+            total *= float(int((hi[d] - lo[d]) / size) + 1)
+        if total <= limit:
+            break
+        size *= 1.0 + max(0.1, (total / limit) ** (1.0 / dim) - 1.0)
     for d in range(dim):
         ncell[d] = int((hi[d] - lo[d]) / size) + 1
     return lo, size, ncell

@@ -64,15 +64,21 @@ def _bounds(shape, dim):
     if k == "sphere":
         r = shape.radius
         return c - r, c + r, c
+    # axial direction anchored at the lower end: round(length/dx) layers for any length
     if k == "cylinder":
+        ax = "xyz".index(shape.axis)
         half = np.full(3, shape.radius)
-        half["xyz".index(shape.axis)] = 0.5 * shape.length
-        return c - half, c + half, c
+        half[ax] = 0.5 * shape.length
+        anchor = c.copy()
+        anchor[ax] -= half[ax]
+        return c - half, c + half, anchor
     r = shape.outer_radius
     half = np.full(dim, r)
+    anchor = c.copy()
     if dim == 3:
         half[2] = 0.5 * shape.length
-    return c - half, c + half, c
+        anchor[2] -= half[2]
+    return c - half, c + half, anchor
 
 
 def cantilever_mode(x: np.ndarray, length: float) -> np.ndarray:
@@ -88,8 +94,8 @@ def cantilever_mode(x: np.ndarray, length: float) -> np.ndarray:
 
 
 def shape_centre(shape, dim) -> np.ndarray:
-    lo, hi, c = _bounds(shape, dim)
-    return c if c is not None else 0.5 * (lo + hi)
+    lo, hi, _ = _bounds(shape, dim)
+    return 0.5 * (lo + hi)
 
 
 def body_points(body: Body, dx: float, dim: int) -> np.ndarray:
@@ -157,6 +163,8 @@ def build_particles(sc: Scenario) -> ParticleSet:
         rel = np.zeros((n, 3))
         rel[:, :dim] = pts - c
         vel = np.tile(v0, (n, 1)) + np.cross(w, rel)[:, :dim]
+        if b.velocity_gradient is not None:
+            vel += (pts - c) @ np.asarray(b.velocity_gradient, float).T
         if b.velocity_mode is not None:
             vel[:, 1] += cantilever_mode(pts[:, 0] - b.velocity_mode.clamp_x, b.velocity_mode.length) * b.velocity_mode.tip_velocity
         if b.internal_energy is not None:

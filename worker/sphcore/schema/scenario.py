@@ -187,7 +187,11 @@ class Material(Strict):
             name = data["preset"]
             if name not in LIBRARY:
                 raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(LIBRARY))}")
-            data = _merge(preset(name), data)
+            base = preset(name)
+            eos_over = data.get("eos") if isinstance(data.get("eos"), dict) else {}
+            if "density" in data and "rho0" in base["eos"] and "rho0" not in eos_over:
+                base["eos"]["rho0"] = data["density"]  # a density override moves the EOS reference state
+            data = _merge(base, data)
         return data
 
     @model_validator(mode="after")
@@ -286,6 +290,9 @@ class Body(Strict):
     velocity: Velocity | None = Field(None, description="initial velocity [m/s], one entry per dimension")
     angular_velocity: list[Annotated[float, Field(ge=-1e9, le=1e9)]] | None = Field(
         None, description="angular velocity about the shape centre [rad/s]: [w_z] in 2D, [wx, wy, wz] in 3D"
+    )
+    velocity_gradient: list[list[Annotated[float, Field(ge=-1e9, le=1e9)]]] | None = Field(
+        None, description="added affine initial velocity G (x - centre) [1/s], dim x dim (e.g. a uniform stretch)"
     )
     velocity_mode: CantileverMode | None = Field(None, description="added initial velocity field (2D/3D)")
     internal_energy: SpecificEnergy | None = Field(None, description="initial specific internal energy [J/kg]")
@@ -474,6 +481,8 @@ class Scenario(Strict):
                 raise ValueError(f"{where}.shape.length: a ring in 3D needs an axial length")
             if b.velocity is not None and len(b.velocity) != d:
                 raise ValueError(f"{where}.velocity: needs {d} entries for dim={d}, got {len(b.velocity)}")
+            if b.velocity_gradient is not None and (len(b.velocity_gradient) != d or any(len(r) != d for r in b.velocity_gradient)):
+                raise ValueError(f"{where}.velocity_gradient: needs a {d}x{d} matrix")
             if b.velocity_mode is not None and d == 1:
                 raise ValueError(f"{where}.velocity_mode: needs dim 2 or 3")
             if b.angular_velocity is not None:

@@ -1,0 +1,156 @@
+"""Cell-list neighbour search (sphcore.neighbours) against brute force, as exact sets."""
+
+import numpy as np
+import pytest
+
+from sphcore.neighbours import build_cells, grid_for, neighbour_lists
+
+NO_PERIODIC = (0.0, 0.0)
+
+
+def brute_force(x, radius, periodic=None):
+    """Rows of j != i with |x_i - x_j| < radius (minimum image in x for a periodic domain)."""
+    d = x[:, None, :] - x[None, :, :]
+    if periodic is not None:
+        lo, hi = periodic
+        length = hi - lo
+        d0 = d[:, :, 0]
+        d0 = np.where(d0 > 0.5 * length, d0 - length, d0)
+        d0 = np.where(d0 < -0.5 * length, d0 + length, d0)
+        d[:, :, 0] = d0
+    r2 = np.sum(d * d, axis=2)
+    np.fill_diagonal(r2, np.inf)
+    return [set(np.nonzero(row < radius * radius)[0].tolist()) for row in r2]
+
+
+def cell_rows(x, radius, periodic=None):
+    lo, hi = periodic if periodic is not None else NO_PERIODIC
+    off, nb = neighbour_lists(np.ascontiguousarray(x, dtype=np.float64), radius, lo, hi)
+    assert off.shape == (len(x) + 1,) and off[0] == 0 and off[-1] == len(nb)
+    rows = []
+    for i in range(len(x)):
+        row = nb[off[i] : off[i + 1]]
+        assert np.all(np.diff(row) > 0), "rows must be sorted and free of duplicates"
+        rows.append(set(row.tolist()))
+    return rows
+
+
+def assert_same(x, radius, periodic=None):
+    got = cell_rows(x, radius, periodic)
+    want = brute_force(x, radius, periodic)
+    bad = [i for i in range(len(x)) if got[i] != want[i]]
+    assert not bad, f"{len(bad)} rows differ, e.g. i={bad[0]}: missing {want[bad[0]] - got[bad[0]]}, extra {got[bad[0]] - want[bad[0]]}"
+    return sum(len(r) for r in want)
+
+
+def clustered(rng, dim, n_clusters, per, spread, box):
+    centres = rng.uniform(0.0, box, size=(n_clusters, dim))
+    return np.concatenate([c + rng.normal(0.0, spread, size=(per, dim)) for c in centres])
+
+
+@pytest.mark.parametrize("dim", (1, 2, 3))
+def test_uniform_random_cloud(dim):
+    rng = np.random.default_rng(10 + dim)
+    n = 1500
+    x = rng.uniform(-1.0, 2.0, size=(n, dim))
+    radius = 3.0 * (3.0 / n ** (1.0 / dim))  # a few tens of neighbours
+    assert assert_same(x, radius) > 5 * n
+
+
+@pytest.mark.parametrize("dim", (1, 2, 3))
+def test_clustered_cloud_with_duplicates(dim):
+    rng = np.random.default_rng(20 + dim)
+    x = clustered(rng, dim, n_clusters=8, per=150, spread=0.02, box=1.0)
+    x = np.concatenate([x, x[:25]])  # coincident points are neighbours (r = 0 < radius)
+    radius = 0.05
+    assert assert_same(x, radius) > 0
+    got = cell_rows(x, radius)
+    n0 = len(x) - 25
+    assert all(n0 + k in got[k] for k in range(25))
+
+
+@pytest.mark.parametrize("dim", (1, 2, 3))
+def test_far_apart_points_coarsen_the_grid(dim):
+    """Two tight clusters plus stragglers far away: the grid must be coarsened (size > radius)."""
+    rng = np.random.default_rng(30 + dim)
+    a = clustered(rng, dim, 1, 300, 0.01, 0.0)
+    b = clustered(rng, dim, 1, 300, 0.01, 0.0) + 1e5
+    far = rng.uniform(-1e6, 1e6, size=(40, dim))
+    pair = np.array([[3e5] * dim, [3e5 + 0.01] + [3e5] * (dim - 1)])  # an isolated close pair
+    x = np.concatenate([a, b, far, pair])
+    radius = 0.02
+    lo, size, ncell = grid_for(x, radius, 0.0, 0.0)
+    assert size > 1e3 * radius, "coarsening path not taken"
+    assert int(np.prod(ncell)) <= 2**dim * (4 * len(x) + 64)  # memory stays O(N)
+    assert_same(x, radius)
+    got = cell_rows(x, radius)
+    assert got[len(x) - 1] == {len(x) - 2}
+
+
+@pytest.mark.parametrize("dim", (1, 2, 3))
+def test_lattice_at_exactly_the_radius_is_excluded(dim):
+    """Neighbours are strictly closer than the radius; a lattice of spacing = radius sees none
+    along the axes, and diagonal lattice pairs only if closer."""
+    radius = 0.5
+    g = np.arange(6) * radius
+    x = np.stack([c.ravel() for c in np.meshgrid(*([g] * dim), indexing="ij")], axis=1)
+    assert assert_same(x, radius) == 0
+    assert assert_same(x, radius * 1.5) > 0  # now the axis neighbours (and 2D/3D diagonals) count
+
+
+def test_single_particle_has_no_neighbours():
+    off, nb = neighbour_lists(np.zeros((1, 2)), 1.0, 0.0, 0.0)
+    assert off.tolist() == [0, 0] and nb.size == 0
+
+
+@pytest.mark.parametrize("radius", [0.013, 0.05, 0.1, 0.25, 0.34, 0.45])
+def test_periodic_1d_minimum_image(radius):
+    """1D periodic [lo, hi): distances across the seam count; radius up to 0.45 L (one-cell case)."""
+    rng = np.random.default_rng(int(radius * 1000))
+    lo, hi = -0.3, 0.7
+    x = rng.uniform(lo, hi, size=(600, 1))
+    x[:3, 0] = [lo, hi - 1e-9, lo + 0.5 * radius]  # points at and near the seam
+    total = assert_same(x, radius, (lo, hi))
+    assert total > 0
+    got = cell_rows(x, radius, (lo, hi))
+    assert 1 in got[0] and 0 in got[1]  # across the seam: distance 1e-9
+    # and without the periodic domain the seam pair is far apart
+    assert 1 not in cell_rows(x, radius)[0]
+
+
+def test_periodic_cell_count_matches_domain():
+    lo, hi = 0.0, 1.0
+    x = np.linspace(lo, hi, 50, endpoint=False)[:, None]
+    glo, size, ncell = grid_for(x, 0.125, lo, hi)
+    assert glo[0] == lo and ncell[0] == 8 and size * ncell[0] == pytest.approx(hi - lo)
+    glo, size, ncell = grid_for(x, 0.1, lo, hi)  # 1.0 // 0.1 == 9.0 in floating point: 9 cells
+    assert size >= 0.1 and ncell[0] in (9, 10) and size * ncell[0] == pytest.approx(hi - lo)
+    glo, size, ncell = grid_for(x, 0.4, lo, hi)  # fewer than 3 cells: one cell
+    assert ncell[0] == 1
+
+
+@pytest.mark.parametrize("dim", (1, 2, 3))
+def test_build_cells_is_a_counting_sort(dim):
+    rng = np.random.default_rng(40 + dim)
+    x = rng.uniform(0.0, 1.0, size=(500, dim))
+    lo, size, ncell = grid_for(x, 0.1, 0.0, 0.0)
+    start, order, cell_of = build_cells(x, lo, size, ncell)
+    assert sorted(order.tolist()) == list(range(len(x)))
+    assert start[0] == 0 and start[-1] == len(x) and np.all(np.diff(start) >= 0)
+    for c in range(int(np.prod(ncell))):
+        members = order[start[c] : start[c + 1]]
+        assert np.all(cell_of[members] == c)
+    # the cell of a particle holds its position
+    k = np.floor((x - lo[:dim]) / size).astype(int)
+    stride = np.cumprod(np.concatenate([[1], ncell[: dim - 1]]))
+    assert np.array_equal(cell_of, k @ stride)
+
+
+@pytest.mark.parametrize("dim", (2, 3))
+def test_cell_count_is_order_n_for_a_collinear_cloud(dim):
+    rng = np.random.default_rng(50 + dim)
+    n = 100
+    x = np.zeros((n, dim))
+    x[:, 0] = rng.uniform(0.0, 1e6, n)
+    lo, size, ncell = grid_for(x, 1e-3, 0.0, 0.0)
+    assert int(np.prod(ncell)) <= 2**dim * (4 * n + 64), ncell
