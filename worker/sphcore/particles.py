@@ -16,7 +16,11 @@ from .schema.scenario import Body, Scenario
 
 
 class GeometryError(ValueError):
-    """A scenario whose geometry cannot be built (names the field)."""
+    """A scenario whose geometry cannot be built; ``loc`` is the offending field's path."""
+
+    def __init__(self, loc: tuple, message: str):
+        super().__init__(message)
+        self.loc = loc
 
 
 def _lattice(lo, hi, dx, dim, anchor=None):
@@ -142,12 +146,13 @@ def build_particles(sc: Scenario) -> ParticleSet:
         dx = b.dx or sc.resolution.dx
         pts = body_points(b, dx, dim)
         if len(pts) == 0:
-            raise GeometryError(f"bodies[{bi}].shape: no particle fits in the body at dx = {dx:g} m")
+            raise GeometryError(("bodies", bi, "shape"), f"bodies[{bi}].shape: no particle fits in the body at dx = {dx:g} m")
         for bj in range(bi):
             other = sc.bodies[bj]
             inside = _inside(other.shape, pts, dim)
             if inside.any():
                 raise GeometryError(
+                    ("bodies", bi, "shape"),
                     f"bodies[{bi}].shape: body {b.name!r} overlaps body {other.name!r} ({int(inside.sum())} particles inside it)"
                 )
         n = len(pts)

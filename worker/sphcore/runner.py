@@ -444,7 +444,7 @@ def run_scenario(
             fr = find_fragments(
                 arrays["position"], arrays["mass"] if "mass" in arrays else sim.field("mass"),
                 arrays["velocity"], sim.field("damage"),
-                KERNELS[sim.plan.kernel].support * float(np.median(sim.arrays["h"])),
+                sc.output.fragment_linking_length * float(np.median(sim.arrays["h"])),
             )
             writer.write_fragments(
                 snap_index, count=fr.count, masses=fr.masses, com_velocities=fr.com_velocities,

@@ -185,7 +185,7 @@ class Material(Strict):
     def _apply_preset(cls, data: Any) -> Any:
         if isinstance(data, dict) and data.get("preset") is not None:
             name = data["preset"]
-            if name not in LIBRARY:
+            if not isinstance(name, str) or name not in LIBRARY:
                 raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(LIBRARY))}")
             base = preset(name)
             eos_over = data.get("eos") if isinstance(data.get("eos"), dict) else {}
@@ -430,6 +430,10 @@ class Output(Strict):
     ] | None = Field(None, description="fields per snapshot; default: all the scene has")
     precision: Literal["float64", "float32"] = Field("float64", description="float64 allows restarts")
     fragments: bool = Field(True, description="fragment analysis after each snapshot (fracture scenes)")
+    fragment_linking_length: float = Field(
+        1.0, gt=0.0, le=10.0,
+        description="friends-of-friends linking length for fragments, in units of the smoothing length h [-]",
+    )
 
 
 class Guards(Strict):

@@ -1,0 +1,58 @@
+"""Admin CLI: ``python -m sphapi.admin create-user NAME [--admin]`` prints the new token once.
+
+Also ``list-users``, ``rotate-token NAME``, ``migrate``, ``reap`` (one reaper pass).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sqlalchemy import select
+
+from .config import get_settings
+from .db import session_factory, upgrade_db
+from .models import User
+from .security import create_user, rotate_token
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m sphapi.admin", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("create-user", help="create a lab member and print their API token once")
+    c.add_argument("name")
+    c.add_argument("--admin", action="store_true", help="may cancel, delete and edit anyone's jobs")
+    r = sub.add_parser("rotate-token", help="replace a user's token and print the new one once")
+    r.add_argument("name")
+    sub.add_parser("list-users")
+    sub.add_parser("migrate", help="create or upgrade the job store schema")
+    a = p.parse_args(argv)
+    settings = get_settings()
+    upgrade_db(settings.db_url)
+    Session = session_factory(settings.db_url)
+    with Session() as s:
+        if a.cmd == "create-user":
+            import re
+
+            if not re.fullmatch(r"[A-Za-z0-9_.\-]{1,64}", a.name):
+                print("error: NAME must be 1-64 characters of letters, digits, _ . -", file=sys.stderr)
+                return 2
+            if s.execute(select(User).where(User.name == a.name)).scalar_one_or_none():
+                print(f"error: user {a.name!r} exists (use rotate-token)", file=sys.stderr)
+                return 1
+            _, token = create_user(s, a.name, admin=a.admin)
+            print(token)
+        elif a.cmd == "rotate-token":
+            u = s.execute(select(User).where(User.name == a.name)).scalar_one_or_none()
+            if u is None:
+                print(f"error: no user {a.name!r}", file=sys.stderr)
+                return 1
+            print(rotate_token(s, u))
+        elif a.cmd == "list-users":
+            for u in s.execute(select(User).order_by(User.name)).scalars():
+                print(f"{u.name}\t{'admin' if u.is_admin else 'member'}\t{u.created_at:%Y-%m-%d}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,35 @@
+"""Errors that name the field: pydantic locations, plus the path a model validator names in its message."""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+_PREFIX = re.compile(r"^(?:Value error, )?((?:[A-Za-z_][A-Za-z0-9_]*)(?:\[\d+\]|\.[A-Za-z_][A-Za-z0-9_]*)*): ")
+_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+
+
+def _split(path: str) -> list[str | int]:
+    out: list[str | int] = []
+    for name, idx in _PART.findall(path):
+        out.append(int(idx) if idx else name)
+    return out
+
+
+def refine(err: dict[str, Any], *, strip: int = 0) -> dict[str, Any]:
+    """One pydantic error -> {loc, path, msg, type}; ``strip`` leading loc entries are dropped from path."""
+    loc = list(err.get("loc", ()))
+    msg = str(err.get("msg", ""))
+    m = _PREFIX.match(msg)
+    if m and err.get("type") == "value_error":
+        extra = _split(m.group(1))
+        loc = loc + extra  # the validator's path is relative to the model that raised
+        msg = msg[len("Value error, "):] if msg.startswith("Value error, ") else msg
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    path_parts = loc[strip:]
+    return {"loc": loc, "path": ".".join(str(p) for p in path_parts), "msg": msg, "type": err.get("type")}
+
+
+def field_error(loc: list[str | int], msg: str, type_: str = "limit", *, strip: int = 0) -> dict[str, Any]:
+    return {"loc": loc, "path": ".".join(str(p) for p in loc[strip:]), "msg": msg, "type": type_}

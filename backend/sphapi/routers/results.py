@@ -1,0 +1,130 @@
+"""Results: snapshot index, binary snapshots, time series, fragments, the HDF5 file."""
+
+from __future__ import annotations
+
+import math
+from contextlib import contextmanager
+from typing import Annotated, Any
+
+import numpy as np
+from fastapi import APIRouter, HTTPException, Path, Query, Response
+from fastapi.responses import FileResponse
+
+from ..deps import JobDep, SettingsDep
+from ..paths import result_file
+from ..schemas import SnapshotInfo
+from ..snapshots import DERIVED, derive, encode, needed_raw
+from ..util import plain
+
+router = APIRouter(prefix="/jobs", tags=["results"])
+
+RAW_FIELDS = ("position", "velocity", "density", "pressure", "internal_energy", "smoothing_length", "mass",
+              "material_id", "sound_speed", "deviatoric_stress", "plastic_strain", "damage")
+FIELD_NAMES = RAW_FIELDS + DERIVED
+
+
+def _path(job, settings):
+    p = result_file(settings, job.result_path)
+    if p is None or not p.is_file():
+        return None
+    return p
+
+
+@contextmanager
+def _reader(job, settings):
+    p = _path(job, settings)
+    if p is None:
+        raise HTTPException(404, f"job {job.id} has no result file yet")
+    from sphcore.io import ResultReader
+
+    try:
+        r = ResultReader(p)
+    except (OSError, KeyError, ValueError) as exc:
+        raise HTTPException(409, f"result of job {job.id} is not readable yet: {exc}")
+    try:
+        yield r
+    finally:
+        close = getattr(r, "close", None)
+        if close:
+            close()
+
+
+@router.get("/{job_id}/snapshots", response_model=list[SnapshotInfo], summary="Snapshot index")
+def list_snapshots(job: JobDep, settings: SettingsDep):
+    if _path(job, settings) is None:
+        return []
+    with _reader(job, settings) as r:
+        times, steps = list(r.times()), list(r.steps())
+    return [{"index": i, "time": float(t) if math.isfinite(float(t)) else 0.0, "step": int(s)}
+            for i, (t, s) in enumerate(zip(times, steps))]
+
+
+@router.get("/{job_id}/snapshots/{k}", summary="One snapshot as little-endian float32 arrays",
+            response_class=Response,
+            responses={200: {"content": {"application/octet-stream": {"schema": {"type": "string", "format": "binary"}}},
+                             "description": "uint32 LE header length, JSON header, padding, float32 arrays"},
+                       404: {"description": "no such snapshot"}, 422: {"description": "unknown field"}})
+def get_snapshot(job: JobDep, settings: SettingsDep, k: Annotated[int, Path(ge=0, le=10**7, description="snapshot index")],
+                 fields: Annotated[str, Query(max_length=500, description="comma-separated; derived: velocity_magnitude, von_mises")] = "position",
+                 stride: Annotated[int, Query(ge=1, le=10**7)] = 1,
+                 max_particles: Annotated[int | None, Query(ge=1, le=10**8)] = None):
+    names = [f.strip() for f in fields.split(",") if f.strip()]
+    bad = [f for f in names if f not in FIELD_NAMES]
+    if not names or bad:
+        raise HTTPException(422, [{"loc": ["query", "fields"], "path": "fields",
+                                   "msg": f"unknown field(s) {bad}; known: {', '.join(FIELD_NAMES)}", "type": "value_error"}])
+    with _reader(job, settings) as r:
+        if k >= r.n_snapshots:
+            raise HTTPException(404, f"job {job.id} has {r.n_snapshots} snapshots; no index {k}")
+        raw = needed_raw(names)
+        try:
+            data = r.snapshot(k, fields=raw)
+        except KeyError:
+            data = r.snapshot(k, fields=None)
+        missing = [f for f in raw if f not in data]
+        if missing:
+            raise HTTPException(422, [{"loc": ["query", "fields"], "path": "fields",
+                                       "msg": f"field(s) {missing} not in this result; it has {sorted(data)}", "type": "value_error"}])
+        t = float(r.times()[k])
+        step = int(r.steps()[k])
+    n_total = int(np.asarray(data[raw[0]]).shape[0])
+    cap = min(max_particles or settings.limits.max_snapshot_particles, settings.limits.max_snapshot_particles)
+    eff = max(stride, math.ceil(n_total / cap)) if n_total else stride
+    sel = {f: np.asarray(data[f])[::eff] for f in raw}
+    arrays = derive(sel, names)
+    dim = int(job.scenario.get("dim", np.asarray(data.get("position", np.zeros((0, 1)))).shape[-1]))
+    body = encode(arrays, n_total=n_total, dim=dim, time=t, step=step, stride=eff)
+    headers = {"Cache-Control": "private, max-age=31536000, immutable"} if job.status in ("succeeded", "failed", "cancelled") else {"Cache-Control": "no-cache"}
+    return Response(body, media_type="application/octet-stream", headers=headers)
+
+
+@router.get("/{job_id}/series", summary="Time series of global diagnostics (JSON)")
+def get_series(job: JobDep, settings: SettingsDep) -> dict[str, Any]:
+    with _reader(job, settings) as r:
+        return plain(r.series())
+
+
+@router.get("/{job_id}/fragments", summary="Fragment analysis of one snapshot (JSON)")
+def get_fragments(job: JobDep, settings: SettingsDep,
+                  snapshot: Annotated[int | None, Query(ge=0, le=10**7, description="default: the last")] = None) -> dict[str, Any]:
+    with _reader(job, settings) as r:
+        n = r.n_snapshots
+        if n == 0:
+            raise HTTPException(404, "no snapshots yet")
+        k = n - 1 if snapshot is None else snapshot
+        if k >= n:
+            raise HTTPException(404, f"job {job.id} has {n} snapshots; no index {k}")
+        try:
+            return plain(r.fragments(k))
+        except KeyError as exc:
+            raise HTTPException(404, f"no fragment analysis for snapshot {k}: {exc}")
+
+
+@router.get("/{job_id}/result.h5", summary="The HDF5 result (supports HTTP Range)", response_class=FileResponse,
+            responses={200: {"content": {"application/x-hdf5": {"schema": {"type": "string", "format": "binary"}}}},
+                       404: {"description": "no result file"}})
+def get_result_file(job: JobDep, settings: SettingsDep):
+    p = _path(job, settings)
+    if p is None:
+        raise HTTPException(404, f"job {job.id} has no result file")
+    return FileResponse(p, media_type="application/x-hdf5", filename=f"{job.name or job.id}-{job.id[:8]}.h5".replace("/", "_").replace('"', "_"))

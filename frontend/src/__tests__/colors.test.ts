@@ -1,0 +1,97 @@
+import { describe, expect, it } from 'vitest';
+import {
+  availableFields, categoricalTable, computeRange, fieldInfo, formatDuration, formatValue, niceTicks, parseRange,
+  rgbPointsToTable, tableIndex, unionRange, widenDegenerate,
+} from '../colors';
+
+describe('colour ranges', () => {
+  it('uses the fixed [0, 1] range for damage whatever the data', () => {
+    expect(computeRange(new Float32Array([0.2, 0.3]), fieldInfo('damage'))).toEqual([0, 1]);
+  });
+  it('takes min/max of finite values', () => {
+    expect(computeRange(new Float32Array([3, NaN, -1, Infinity, 2]), fieldInfo('density'))).toEqual([-1, 3]);
+  });
+  it('makes signed fields symmetric about zero', () => {
+    expect(computeRange(new Float32Array([-2, 5]), fieldInfo('pressure'))).toEqual([-5, 5]);
+    expect(computeRange(new Float32Array([1, 5]), fieldInfo('pressure'))).toEqual([1, 5]);
+  });
+  it('widens degenerate ranges so the colour map is defined', () => {
+    expect(computeRange(new Float32Array([2700, 2700]), fieldInfo('density'))).toEqual([2673, 2727]);
+    expect(widenDegenerate(0, 0)).toEqual([-0.5, 0.5]);
+    expect(computeRange(new Float32Array([]))).toEqual([0, 1]);
+  });
+  it('robust mode clips outliers to the 1-99 percentiles', () => {
+    const v = new Float32Array(1000).map((_, i) => i / 999);
+    v[0] = -1e9;
+    v[999] = 1e9;
+    const [lo, hi] = computeRange(v, fieldInfo('density'), 'robust');
+    expect(lo).toBeGreaterThan(0);
+    expect(lo).toBeLessThan(0.02);
+    expect(hi).toBeGreaterThan(0.98);
+    expect(hi).toBeLessThan(1);
+  });
+  it('gives integer-centred ranges for material ids', () => {
+    expect(computeRange(new Float32Array([0, 1, 2]), fieldInfo('material_id'))).toEqual([-0.5, 2.5]);
+  });
+  it('unions ranges for a locked range across frames', () => {
+    expect(unionRange(null, [1, 2])).toEqual([1, 2]);
+    expect(unionRange([0, 2], [1, 3])).toEqual([0, 3]);
+  });
+  it('parses user-typed ranges', () => {
+    expect(parseRange('1e9', ' 2e9 ')).toEqual([1e9, 2e9]);
+    expect(parseRange('3', '1')).toBeNull();
+    expect(parseRange('', '1')).toBeNull();
+    expect(parseRange('abc', '1')).toBeNull();
+  });
+});
+
+describe('ticks and formats', () => {
+  it('makes 1-2-5 ticks inside the range', () => {
+    expect(niceTicks(0, 1, 5).map((x) => +x.toFixed(9))).toEqual([0, 0.2, 0.4, 0.6, 0.8, 1]);
+    const t = niceTicks(-3.3e9, 7.1e9, 5);
+    expect(t[0]).toBeGreaterThanOrEqual(-3.3e9);
+    expect(t[t.length - 1]).toBeLessThanOrEqual(7.1e9);
+    expect(t).toContain(0);
+  });
+  it('formats values and durations', () => {
+    expect(formatValue(0)).toBe('0');
+    expect(formatValue(2700)).toBe('2700');
+    expect(formatValue(1.23456e9)).toBe('1.23e9');
+    expect(formatValue(0.000123)).toBe('1.23e-4');
+    expect(formatDuration(0.25)).toBe('250 ms');
+    expect(formatDuration(75)).toBe('1 min 15 s');
+  });
+});
+
+describe('colour tables', () => {
+  it('interpolates RGB points linearly', () => {
+    const t = rgbPointsToTable([0, 0, 0, 0, 1, 1, 1, 1], 3);
+    expect(Array.from(t)).toEqual([0, 0, 0, 255, 128, 128, 128, 255, 255, 255, 255, 255]);
+  });
+  it('has no band in the middle of a multi-point map (monotone channels stay monotone)', () => {
+    const pts = [0, 0, 0, 1, 0.5, 0, 1, 0, 1, 1, 1, 0];
+    const t = rgbPointsToTable(pts, 256);
+    for (let i = 1; i < 128; i++) expect(t[4 * i + 1]).toBeGreaterThanOrEqual(t[4 * (i - 1) + 1]);
+    expect(t[4 * 255]).toBe(255);
+  });
+  it('maps values to table indices with clamping', () => {
+    expect(tableIndex(-1, 0, 1, 256)).toBe(0);
+    expect(tableIndex(0.5, 0, 1, 256)).toBe(128);
+    expect(tableIndex(2, 0, 1, 256)).toBe(255);
+  });
+  it('gives one flat colour per material', () => {
+    const t = categoricalTable(-0.5, 2.5);
+    expect(t.length).toBe(12);
+    expect(Array.from(t.slice(0, 4))).toEqual([31, 119, 180, 255]);
+  });
+});
+
+describe('available fields', () => {
+  it('offers damage only for fracture runs', () => {
+    const keys = (p: object) => availableFields(p as never).map((f) => f.key);
+    expect(keys({ fracture: false, strength: false, plasticity: false })).not.toContain('damage');
+    expect(keys({ fracture: true, strength: true, plasticity: false })).toContain('damage');
+    expect(keys({ fracture: true, strength: true, plasticity: false })).not.toContain('plastic_strain');
+    expect(keys({ effects: ['Grady-Kipp fracture (Weibull flaws)'] })).toContain('damage');
+  });
+});

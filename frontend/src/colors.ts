@@ -1,0 +1,223 @@
+/**
+ * Colour ranges, field metadata and colour-map tables (pure; no DOM, no vtk.js).
+ */
+
+export interface FieldInfo {
+  key: string;
+  label: string;
+  unit: string;
+  /** field name asked of the API */
+  request: string;
+  /** range that does not follow the data (damage is in [0, 1]) */
+  fixedRange?: [number, number];
+  /** integer categories (material id): discrete colours */
+  categorical?: boolean;
+  /** diverging quantity (signed): symmetric range by default */
+  signed?: boolean;
+  /** needs one of these plan effects to exist */
+  needs?: 'strength' | 'plasticity' | 'fracture';
+}
+
+export const FIELDS: FieldInfo[] = [
+  { key: 'damage', label: 'Damage', unit: '–', request: 'damage', fixedRange: [0, 1], needs: 'fracture' },
+  { key: 'pressure', label: 'Pressure', unit: 'Pa', request: 'pressure', signed: true },
+  { key: 'density', label: 'Density', unit: 'kg/m³', request: 'density' },
+  { key: 'velocity_magnitude', label: 'Velocity magnitude', unit: 'm/s', request: 'velocity_magnitude' },
+  { key: 'von_mises', label: 'Von Mises stress', unit: 'Pa', request: 'von_mises', needs: 'strength' },
+  { key: 'plastic_strain', label: 'Plastic strain', unit: '–', request: 'plastic_strain', needs: 'plasticity' },
+  { key: 'internal_energy', label: 'Specific internal energy', unit: 'J/kg', request: 'internal_energy' },
+  { key: 'material_id', label: 'Material', unit: '', request: 'material_id', categorical: true },
+];
+
+export function fieldInfo(key: string): FieldInfo {
+  return FIELDS.find((f) => f.key === key) ?? { key, label: key, unit: '', request: key };
+}
+
+/** Fields that a run with this plan has (the plan names its effects as booleans). */
+export function availableFields(plan: Record<string, unknown> | null | undefined): FieldInfo[] {
+  return FIELDS.filter((f) => {
+    if (!f.needs || !plan) return true;
+    const flag = plan[f.needs];
+    if (typeof flag === 'boolean') return flag;
+    // plan without booleans: look for the effect name in its text list
+    const effects = (plan.effects as string[] | undefined) ?? [];
+    const words = { strength: 'deviatoric', plasticity: 'plasticity', fracture: 'fracture' }[f.needs];
+    return effects.some((e) => e.toLowerCase().includes(words));
+  });
+}
+
+export type RangeMode = 'minmax' | 'robust';
+
+function quantileSorted(sorted: Float32Array | number[], q: number): number {
+  if (sorted.length === 0) return 0;
+  const pos = (sorted.length - 1) * q;
+  const lo = Math.floor(pos);
+  const hi = Math.min(sorted.length - 1, lo + 1);
+  return sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo);
+}
+
+/** Make a degenerate range [v, v] usable for a colour map. */
+export function widenDegenerate(lo: number, hi: number): [number, number] {
+  if (!Number.isFinite(lo) || !Number.isFinite(hi)) return [0, 1];
+  if (hi > lo) return [lo, hi];
+  const pad = lo === 0 ? 0.5 : Math.abs(lo) * 0.01;
+  return [lo - pad, hi + pad];
+}
+
+/**
+ * Colour range of a field: the fixed range if the field has one, else min/max of the finite values,
+ * or the 1st-99th percentile ('robust', against a few outliers that wash out the picture).
+ */
+export function computeRange(values: ArrayLike<number>, info?: FieldInfo, mode: RangeMode = 'minmax'): [number, number] {
+  if (info?.fixedRange) return [...info.fixedRange] as [number, number];
+  const finite: number[] = [];
+  let lo = Infinity;
+  let hi = -Infinity;
+  const n = values.length;
+  // subsample for percentiles on very large arrays (deterministic stride)
+  const step = mode === 'robust' && n > 200000 ? Math.ceil(n / 200000) : 1;
+  for (let i = 0; i < n; i++) {
+    const v = values[i];
+    if (!Number.isFinite(v)) continue;
+    if (v < lo) lo = v;
+    if (v > hi) hi = v;
+    if (mode === 'robust' && i % step === 0) finite.push(v);
+  }
+  if (lo === Infinity) return [0, 1];
+  if (info?.categorical) return widenDegenerate(Math.floor(lo) - 0.5, Math.ceil(hi) + 0.5);
+  if (mode === 'robust' && finite.length > 10) {
+    finite.sort((a, b) => a - b);
+    lo = quantileSorted(finite, 0.01);
+    hi = quantileSorted(finite, 0.99);
+  }
+  if (info?.signed && lo < 0 && hi > 0) {
+    const m = Math.max(-lo, hi);
+    return [-m, m];
+  }
+  return widenDegenerate(lo, hi);
+}
+
+/** Union of two ranges (for a range locked over all frames seen so far). */
+export function unionRange(a: [number, number] | null, b: [number, number]): [number, number] {
+  if (!a) return b;
+  return [Math.min(a[0], b[0]), Math.max(a[1], b[1])];
+}
+
+/** Parse a range bound typed by the user ("1e9", " -3.5 "); null if it is not a finite number. */
+export function parseBound(text: string): number | null {
+  const t = text.trim();
+  if (t === '') return null;
+  const v = Number(t);
+  return Number.isFinite(v) ? v : null;
+}
+
+/** A valid [lo, hi] from user input, or null (lo must be below hi). */
+export function parseRange(loText: string, hiText: string): [number, number] | null {
+  const lo = parseBound(loText);
+  const hi = parseBound(hiText);
+  if (lo === null || hi === null || !(lo < hi)) return null;
+  return [lo, hi];
+}
+
+/** "Nice" tick values covering [lo, hi] (1-2-5 steps). */
+export function niceTicks(lo: number, hi: number, count = 5): number[] {
+  if (!(hi > lo)) return [lo];
+  const raw = (hi - lo) / Math.max(1, count);
+  const mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  const norm = raw / mag;
+  const step = (norm < 1.5 ? 1 : norm < 3 ? 2 : norm < 7 ? 5 : 10) * mag;
+  const first = Math.ceil(lo / step - 1e-9) * step;
+  const ticks: number[] = [];
+  for (let v = first; v <= hi + step * 1e-9; v += step) ticks.push(Math.abs(v) < step * 1e-9 ? 0 : v);
+  return ticks;
+}
+
+/** Short human format: 3 significant digits, exponent for large/small magnitudes. */
+export function formatValue(v: number, digits = 3): string {
+  if (!Number.isFinite(v)) return String(v);
+  if (v === 0) return '0';
+  const a = Math.abs(v);
+  if (a >= 1e5 || a < 1e-3) return v.toExponential(digits - 1).replace('e+', 'e');
+  return Number(v.toPrecision(digits)).toString();
+}
+
+/** Seconds as "850 ms", "12.3 s", "4 min 05 s", "2 h 03 min". */
+export function formatDuration(s: number | null | undefined): string {
+  if (s == null || !Number.isFinite(s)) return '–';
+  if (s < 1) return `${Math.round(s * 1000)} ms`;
+  if (s < 60) return `${s.toPrecision(3)} s`;
+  if (s < 3600) return `${Math.floor(s / 60)} min ${String(Math.round(s % 60)).padStart(2, '0')} s`;
+  return `${Math.floor(s / 3600)} h ${String(Math.round((s % 3600) / 60)).padStart(2, '0')} min`;
+}
+
+export function formatBytes(b: number | null | undefined): string {
+  if (b == null || !Number.isFinite(b)) return '–';
+  const u = ['B', 'kB', 'MB', 'GB', 'TB'];
+  let i = 0;
+  while (b >= 1000 && i < u.length - 1) {
+    b /= 1000;
+    i++;
+  }
+  return `${b.toPrecision(3)} ${u[i]}`;
+}
+
+export function formatCount(n: number | null | undefined): string {
+  if (n == null || !Number.isFinite(n)) return '–';
+  if (n >= 1e6) return `${(n / 1e6).toPrecision(3)} M`;
+  if (n >= 1e4) return `${(n / 1e3).toPrecision(3)} k`;
+  return String(Math.round(n));
+}
+
+/**
+ * A colour-map table from ParaView-style RGBPoints [x0, r0, g0, b0, x1, ...] (r, g, b in [0, 1]),
+ * interpolated linearly in RGB (not in the preset's "Diverging" space: see frontend.md pitfall 1).
+ * Returns n RGBA entries as bytes.
+ */
+export function rgbPointsToTable(points: number[], n = 256): Uint8Array {
+  const k = Math.floor(points.length / 4);
+  if (k === 0) throw new Error('empty colour map');
+  const xs: number[] = [];
+  for (let i = 0; i < k; i++) xs.push(points[4 * i]);
+  const x0 = xs[0];
+  const x1 = xs[k - 1];
+  const out = new Uint8Array(n * 4);
+  let j = 0;
+  for (let i = 0; i < n; i++) {
+    const x = x0 + ((x1 - x0) * i) / Math.max(1, n - 1);
+    while (j < k - 2 && x > xs[j + 1]) j++;
+    const xa = xs[j];
+    const xb = xs[Math.min(j + 1, k - 1)];
+    const t = xb > xa ? Math.min(1, Math.max(0, (x - xa) / (xb - xa))) : 0;
+    for (let c = 0; c < 3; c++) {
+      const a = points[4 * j + 1 + c];
+      const b = points[4 * Math.min(j + 1, k - 1) + 1 + c];
+      out[4 * i + c] = Math.round(255 * Math.min(1, Math.max(0, a + (b - a) * t)));
+    }
+    out[4 * i + 3] = 255;
+  }
+  return out;
+}
+
+/** Discrete colours for material ids (Tableau 10). */
+export const CATEGORY_COLOURS: [number, number, number][] = [
+  [31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
+  [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207],
+];
+
+/** A table with one flat colour per integer in [lo, hi] (lo, hi are the widened bounds ±0.5). */
+export function categoricalTable(lo: number, hi: number): Uint8Array {
+  const count = Math.max(1, Math.round(hi - lo));
+  const out = new Uint8Array(count * 4);
+  for (let i = 0; i < count; i++) {
+    const c = CATEGORY_COLOURS[((Math.round(lo + 0.5) + i) % 10 + 10) % 10];
+    out.set([c[0], c[1], c[2], 255], 4 * i);
+  }
+  return out;
+}
+
+/** Index in a table of `size` entries for value v in [lo, hi] (clamped). */
+export function tableIndex(v: number, lo: number, hi: number, size: number): number {
+  if (!(hi > lo)) return 0;
+  const t = (v - lo) / (hi - lo);
+  return Math.min(size - 1, Math.max(0, Math.floor(t * size)));
+}

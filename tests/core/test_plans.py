@@ -1,0 +1,114 @@
+"""Simulate only what a scene calls for: generated code per plan, no unused physics, cached compilation."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+from scenarios import EXAMPLES, example
+
+from sphcore.codegen import generate
+from sphcore.runner import setup
+from sphcore.schema import resolve_plan
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _python(code: str, cache_dir: Path) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir), NUMBA_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_fluid_plan_has_no_strength_or_fracture_code():
+    src = generate(resolve_plan(example("sod_shock_tube")))
+    for absent in ("stress_rate", "dSdt", "tau[", "damage", "eps_p", "principal_frame", "kin_v", "wall_n"):
+        assert absent not in src, absent
+    elastic = generate(resolve_plan(example("elastic_wave_bar")))
+    assert "stress_rate" in elastic and "damage" not in elastic and "eps_p" not in elastic
+
+
+def test_fluid_scene_allocates_no_strength_arrays():
+    sim = setup(example("sod_shock_tube"))
+    for absent in ("S", "dSdt", "tau", "gradv", "eps_p", "dmg", "flaws", "n_act"):
+        assert absent not in sim.arrays
+    sim = setup(example("elastic_wave_bar"))
+    assert "S" in sim.arrays and "dmg" not in sim.arrays and "eps_p" not in sim.arrays
+
+
+def test_fluid_run_never_compiles_strength_or_fracture(tmp_path):
+    """In a fresh process a fluid run leaves the strength/fracture helpers uncompiled."""
+    res = _python(
+        f"""
+        import json
+        from pathlib import Path
+        from sphcore.runner import run_scenario
+        from sphcore.schema import Scenario
+        from sphcore import tensors
+        from sphcore.fracture import damage
+        sc = Scenario.model_validate(json.loads(Path({str(EXAMPLES / 'sod_shock_tube.json')!r}).read_text()))
+        r = run_scenario(sc, {str(tmp_path / 'sod.h5')!r})
+        print(json.dumps({{"status": r.status,
+            "damage": sum(len(getattr(damage, n).signatures) for n in ("count_active", "damage_rate", "damage_cap", "crack_speed", "damaged_pressure")),
+            "tensors": sum(len(getattr(tensors, n).signatures) for n in ("principal_frame_2", "principal_frame_3", "eigvals_sym3"))}}))
+        """,
+        tmp_path / "cache",
+    )
+    assert res == {"status": "succeeded", "damage": 0, "tensors": 0}
+
+
+def test_second_process_loads_the_plan_from_cache(tmp_path):
+    """The first process compiles the plan; a second one gets every function from Numba's cache."""
+    code = f"""
+        import json, time
+        from pathlib import Path
+        from sphcore.runner import run_scenario
+        from sphcore.schema import Scenario
+        sc = Scenario.model_validate(json.loads(Path({str(EXAMPLES / 'sod_shock_tube.json')!r}).read_text()))
+        r = run_scenario(sc, {str(tmp_path)!r} + '/' + str(time.time_ns()) + '.h5')
+        from sphcore.codegen import load_plan_module
+        from sphcore.schema import resolve_plan
+        mod = load_plan_module(resolve_plan(sc))
+        print(json.dumps({{"compile": r.cost["compile_seconds"],
+            "misses": sum(sum(f.stats.cache_misses.values()) for f in (mod.advance, mod.evaluate, mod.record)),
+            "hits": sum(sum(f.stats.cache_hits.values()) for f in (mod.advance, mod.evaluate, mod.record))}}))
+        """
+    cache = tmp_path / "cache"
+    first = _python(code, cache)
+    second = _python(code, cache)
+    assert first["misses"] > 0 and first["hits"] == 0
+    assert second["misses"] == 0 and second["hits"] >= 3
+    assert second["compile"] < 0.25 * first["compile"]
+
+
+def test_strength_path_with_negligible_shear_matches_fluid_path():
+    """No hidden coupling: an elastic plan with mu -> 0 reproduces the fluid plan's right-hand side."""
+    base = {
+        "dim": 2,
+        "resolution": {"dx": 0.01, "h_over_dx": 1.3},
+        "time": {"t_end": 1e-3},
+        "output": {"snapshot_interval": 1e-3},
+        "bodies": [{"name": "b", "material": "m", "shape": {"kind": "sphere", "center": [0.0, 0.0], "radius": 0.1},
+                    "velocity": [3.0, 1.0], "angular_velocity": [40.0]}],
+    }
+    from sphcore.schema import Scenario
+
+    fluid_m = {"density": 1000.0, "eos": {"kind": "linear", "bulk_modulus": 2e7}}
+    solid_m = dict(fluid_m, strength={"kind": "elastic", "shear_modulus": 1e-30})
+    sims = []
+    for m in (fluid_m, solid_m):
+        sim = setup(Scenario.model_validate(dict(base, materials={"m": m})))
+        a = sim.arrays
+        a["rho"][:] *= 1.0 + 0.01 * np.sin(37.0 * a["x"][:, 0])  # a non-trivial pressure field
+        sim.evaluate()
+        sims.append(sim)
+    f, s = sims
+    assert np.array_equal(f.pid, s.pid)
+    for key in ("dvdt", "drhodt", "dedt"):
+        np.testing.assert_allclose(s.arrays[key], f.arrays[key], rtol=1e-12, atol=1e-12 * np.abs(f.arrays[key]).max())

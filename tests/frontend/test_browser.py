@@ -1,0 +1,299 @@
+"""Browser tests of the front end in Debian chromium (software WebGL2), against the real service.
+
+What a user does: sign in with a token, submit an example through the form and watch it finish,
+look at the particles (the canvas shows something, and changes with the field, the time and the
+clipping plane), see a validation error next to the field, compare runs on the dashboard.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+
+import numpy as np
+import pytest
+
+from .helpers import (
+    changed_fraction, encode_snapshot, example, non_background_fraction, pixels, renders, scene, submit_via_api,
+    wait_renders,
+)
+
+pytestmark = pytest.mark.browser
+
+
+def test_login_rejects_a_bad_token_and_accepts_a_good_one(page, live_service):
+    page.goto("#/")
+    page.page.wait_for_selector("#token")  # not signed in: the dashboard sends us to the sign-in page
+    page.page.fill("#token", "sph_not_a_token")
+    page.page.click("#login-submit")
+    page.page.wait_for_selector("#login-error:has-text('not accepted')")
+    page.shot("login")
+    token = live_service.user_token("carol")
+    page.page.fill("#token", token)
+    page.page.click("#login-submit")
+    page.page.wait_for_selector("#whoami:has-text('carol')")
+    page.page.wait_for_selector("#jobs")
+    # the cookie carries the session: a reload stays signed in, sign-out ends it
+    page.page.reload()
+    page.page.wait_for_selector("#whoami:has-text('carol')")
+    page.page.click("#logout")
+    page.page.wait_for_selector("#token")
+    page.goto("#/")
+    page.page.wait_for_selector("#token")
+
+
+def test_submit_an_example_through_the_form_and_watch_it_finish(page, live_service):
+    page.login(live_service.admin_token)
+    page.goto("#/new")
+    page.page.click(".example[data-name='sod_shock_tube']")
+    page.page.wait_for_selector("#plan-effects .chip:has-text('EOS: ideal_gas')")
+    assert "1D" in page.page.inner_text("#plan-effects")
+    assert int(page.page.inner_text("#est-particles").replace(" ", "").replace("k", "000") or 0) > 0
+    page.shot("new_job_sod", full_page=True)
+    page.page.fill("#job-name", "sod via the form")
+    page.page.fill("#job-tags", "browser-test, form")
+    page.page.click("#submit-job")
+    page.page.wait_for_selector("#job-title:has-text('sod via the form')")
+    seen = set()
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 180:
+        seen.add(page.page.get_attribute("#job-progress .progress", "data-fraction"))
+        if page.page.query_selector(".badge[data-status=succeeded]"):
+            break
+        assert not page.page.query_selector(".badge[data-status=failed]"), page.page.inner_text("#details")
+        page.page.wait_for_timeout(100)
+    page.page.wait_for_selector("#job-progress .progress[data-fraction='1.000']")
+    # 1D runs are shown as line plots of the fields along x
+    page.page.wait_for_selector("#lineplots .plot-box[data-field='density'] canvas")
+    page.page.wait_for_selector("#plots .plot-box[data-plot='energy'] canvas")
+    page.shot("job_sod", full_page=True)
+    # the dashboard lists it, done, with its tags
+    page.goto("#/?tag=form")
+    row = page.page.wait_for_selector("tr[data-status=succeeded]:has-text('sod via the form')")
+    assert row.query_selector(".progress[data-fraction='1.000']")
+    assert "form" in row.inner_text()
+
+
+def _open_viewer(page, job_id: str, field: str | None = None):
+    page.goto(f"#/job/{job_id}" + (f"?field={field}" if field else ""))
+    page.page.wait_for_selector("#viewer[data-ready='1']", timeout=60_000)
+    page.page.wait_for_timeout(300)
+
+
+def test_viewer_shows_particles_and_reacts_to_field_time_and_clipping(page, live_service, mini_3d_job):
+    jid = mini_3d_job["id"]
+    page.login(live_service.admin_token)
+    _open_viewer(page, jid, field="damage")
+    last = int(page.page.get_attribute("#time-slider", "max"))
+    assert last >= 3
+    assert page.page.get_attribute("#viewer", "data-frame") == str(last)
+    img0 = pixels(page.shot("viewer_damage_last", "#viewer"))
+    assert img0.std() > 5 and non_background_fraction(scene(img0)) > 0.01, "the canvas looks blank"
+
+    # another field: the colours change
+    n = renders(page)
+    page.page.select_option("#field", "pressure")
+    n = wait_renders(page, n)
+    assert page.page.get_attribute("#viewer", "data-field") == "pressure"
+    img1 = pixels(page.shot("viewer_pressure_last", "#viewer"))
+    assert changed_fraction(scene(img0), scene(img1)) > 0.005, "switching the field did not change the picture"
+
+    # another time: the bar has not hit the wall yet at t = 0
+    page.page.eval_on_selector("#time-slider", "(el) => { el.value = '0'; el.dispatchEvent(new Event('input')); }")
+    n = wait_renders(page, n)
+    assert page.page.get_attribute("#viewer", "data-frame") == "0"
+    assert "t = 0 s" in page.page.inner_text("#time-label")
+    img2 = pixels(page.shot("viewer_pressure_t0", "#viewer"))
+    assert changed_fraction(scene(img1), scene(img2)) > 0.005, "moving the time slider did not change the picture"
+
+    # the clipping plane: half the bar disappears, and moving the plane changes the cut
+    page.page.select_option("#clip-axis", "x")
+    n = wait_renders(page, n)
+    img3 = pixels(page.shot("viewer_clip_x_050", "#viewer"))
+    assert non_background_fraction(scene(img3)) < 0.8 * non_background_fraction(scene(img2))
+    page.page.eval_on_selector("#clip-pos", "(el) => { el.value = '0.8'; el.dispatchEvent(new Event('input')); }")
+    n = wait_renders(page, n)
+    img4 = pixels(page.shot("viewer_clip_x_080", "#viewer"))
+    assert changed_fraction(img3, img4) > 0.001
+    assert non_background_fraction(scene(img4)) > non_background_fraction(scene(img3))
+    page.page.select_option("#clip-axis", "off")
+    n = wait_renders(page, n)
+
+    # the colour range is editable: a narrow range saturates the colours
+    page.page.fill("#range-min", "0")
+    page.page.fill("#range-max", "1")
+    page.page.press("#range-max", "Enter")
+    n = wait_renders(page, n)
+    img5 = pixels(page.shot("viewer_range_edited", "#viewer"))
+    assert changed_fraction(img2, img5) > 0.002
+
+    # camera presets, and a PNG screenshot with the colour bar
+    page.page.click("button[data-cam='+x']")
+    page.page.wait_for_timeout(200)
+    img6 = pixels(page.shot("viewer_cam_x", "#viewer"))
+    assert changed_fraction(img5, img6) > 0.002
+    with page.page.expect_download() as dl:
+        page.page.click("#screenshot")
+    path = dl.value.path()
+    data = open(path, "rb").read()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    (page.artifacts / "viewer_screenshot_button.png").write_bytes(data)
+    page.shot("job_3d", full_page=True)
+
+
+def test_validation_error_appears_next_to_the_field(page, live_service):
+    page.login(live_service.admin_token)
+    page.goto("#/new?example=sod_shock_tube")
+    page.page.wait_for_selector("#plan-effects")
+    page.page.click("details[data-group='resolution'] summary")
+    page.page.fill("#f-resolution_dx", "-0.01")
+    page.page.press("#f-resolution_dx", "Tab")
+    err = page.page.wait_for_selector(".field[data-path='resolution.dx'] .field-error:has-text('greater than 0')")
+    assert err.is_visible()
+    assert page.page.is_disabled("#submit-job")
+    assert "1 error" in page.page.inner_text("details[data-group='resolution'] .gerr")
+    page.page.locator(".field[data-path='resolution.dx']").scroll_into_view_if_needed()
+    page.shot("validation_error", full_page=True)
+    # a cross-field error from a model validator lands on the field its message names
+    page.page.fill("#f-resolution_dx", "0.0025")
+    page.page.press("#f-resolution_dx", "Tab")
+    page.page.wait_for_selector(".ok-summary")
+    page.page.fill("#f-bodies_0_dx", "0.8")
+    page.page.press("#f-bodies_0_dx", "Tab")
+    page.page.wait_for_selector(".field[data-path='bodies.0.dx'] .field-error:has-text('too coarse')")
+    assert "1 error" in page.page.inner_text("details[data-group='bodies'] .gerr")
+    # the JSON view shows the same scenario, and editing it updates the form
+    page.page.click("#tab-json")
+    text = page.page.input_value("#scenario-json")
+    assert '"dx": 0.8' in text
+    page.page.fill("#scenario-json", text.replace('"dx": 0.8', '"dx": 0.004'))
+    page.page.wait_for_selector(".ok-summary", timeout=10_000)
+    page.page.click("#tab-form")
+    assert page.page.input_value("#f-bodies_0_dx") == "0.004"
+    assert page.page.is_enabled("#submit-job")
+
+
+def test_compare_two_runs_and_filter_the_dashboard(page, live_service):
+    bob = live_service.user_token("bob")
+    sod = example("sod_shock_tube")
+    a = submit_via_api(live_service, sod, token=bob, name="sod coarse", tags=["cmp"])
+    fine = json.loads(json.dumps(sod))
+    for body in fine["bodies"]:
+        body["dx"] *= 0.75
+    b = submit_via_api(live_service, fine, name="sod fine", tags=["cmp"])
+    for j in (a, b):
+        assert live_service.wait_status(j["id"], {"succeeded", "failed"}, timeout=180)["status"] == "succeeded"
+    page.login(live_service.admin_token)
+    page.goto("#/")
+    page.page.wait_for_selector(f"tr[data-id='{a['id']}']")
+    # filters: tag, owner, status, free text
+    page.page.fill("#filter-tag", "cmp")
+    page.page.wait_for_function("document.querySelectorAll('#jobs tbody tr[data-id]').length === 2")
+    page.page.fill("#filter-owner", "bob")
+    page.page.wait_for_function("document.querySelectorAll('#jobs tbody tr[data-id]').length === 1")
+    page.page.fill("#filter-owner", "")
+    page.page.select_option("#filter-status", "succeeded")
+    page.page.fill("#search", "fine")
+    page.page.wait_for_function("document.querySelectorAll('#jobs tbody tr[data-id]').length === 1")
+    page.page.fill("#search", "")
+    page.page.wait_for_function("document.querySelectorAll('#jobs tbody tr[data-id]').length === 2")
+    # sort by particles, both directions
+    page.page.click("th[data-key='n_particles']")
+    page.page.wait_for_timeout(400)
+    names = page.page.eval_on_selector_all("#jobs tbody tr .col-name", "els => els.map(e => e.innerText)")
+    assert names == ["sod fine", "sod coarse"]
+    page.page.click("th[data-key='n_particles']")
+    page.page.wait_for_timeout(400)
+    names = page.page.eval_on_selector_all("#jobs tbody tr .col-name", "els => els.map(e => e.innerText)")
+    assert names == ["sod coarse", "sod fine"]
+    # select both and compare their time series on one plot
+    for j in (a, b):
+        page.page.check(f"tr[data-id='{j['id']}'] input.select")
+    page.page.click("#compare")
+    page.page.wait_for_selector("#compare-plot canvas")
+    legend = page.page.inner_text("#compare-plot .u-legend")
+    assert "sod coarse" in legend and "sod fine" in legend
+    page.page.select_option("#compare-quantity", "total_energy")
+    page.page.check("#compare-relative")
+    page.page.wait_for_selector("#compare-plot canvas")
+    page.shot("dashboard_compare", full_page=True)
+    img = pixels(page.shot("compare_plot", "#compare-plot"))
+    assert img.std() > 5
+
+
+def test_large_snapshots_load_fast_and_refine(page, live_service, mini_3d_job):
+    """1e5 particles render well under a second; a 1e6 run is shown from a subsample first, then refined.
+
+    The service's test limits cap runs at 2e4 particles, so the snapshot bytes are synthetic (served
+    by intercepting the snapshot requests of a real job); everything else is the real page and API.
+    """
+    rng = np.random.default_rng(1)
+    jid = mini_3d_job["id"]
+    cache: dict[int, bytes] = {}
+
+    def snapshot(n: int, n_total: int, stride: int) -> bytes:
+        if n not in cache:
+            pos = rng.random((n, 3), dtype=np.float32)
+            r = np.linalg.norm(pos - 0.5, axis=1).astype(np.float32)
+            cache[n] = encode_snapshot(n, 3, {"position": pos, "damage": np.clip(2 * r, 0, 1), "pressure": 1e9 * (pos[:, 0] - 0.5)},
+                                       n_total=n_total, stride=stride)
+        return cache[n]
+
+    asked: list[str] = []
+
+    def handle(route, n_total):
+        url = route.request.url
+        asked.append(url)
+        m = re.search(r"max_particles=(\d+)", url)
+        n = min(n_total, int(m.group(1))) if m else n_total
+        route.fulfill(status=200, body=snapshot(n, n_total, max(1, n_total // n)), headers={"Content-Type": "application/octet-stream"})
+
+    page.login(live_service.admin_token)
+    # 1e5: straight to full resolution
+    page.page.route(re.compile(r".*/api/v1/jobs/[^/]+/snapshots/\d+\?.*"), lambda route: handle(route, 100_000))
+    times = []
+    for i in range(3):  # the first load also compiles the shaders; then reloads
+        if i == 0:
+            _open_viewer(page, jid, field="damage")
+        else:
+            page.page.reload()
+        page.page.wait_for_selector("#viewer[data-n='100000']", timeout=60_000)
+        times.append(page.page.evaluate("window.__sphlab.lastShow"))
+    img = pixels(page.shot("viewer_1e5", "#viewer"))
+    assert non_background_fraction(scene(img)) > 0.05
+    total = [round(t["totalMs"]) for t in times]
+    with (page.artifacts / "timings.txt").open("a") as f:
+        f.write(f"{time.strftime('%F %T')} load average {os.getloadavg()[0]:.1f}\n")
+        f.write(f"  1e5 particles, fetch + decode + build + first synced render [ms]: {total}; "
+                f"fetch {[round(t['fetchMs']) for t in times]}, render {[round(t['renderMs']) for t in times]}\n")
+    # software WebGL on 2 shared cores: the bound is loose so a busy machine does not fail the suite
+    assert min(total) < 3000, times
+
+    # 1e6: the job says 1e6 particles; the viewer asks for 1e5 first, then the full set
+    page.page.unroute(re.compile(r".*/api/v1/jobs/[^/]+/snapshots/\d+\?.*"))
+    asked.clear()
+    page.page.route(re.compile(r".*/api/v1/jobs/[^/]+/snapshots/\d+\?.*"), lambda route: handle(route, 1_000_000))
+
+    def fake_job(route):
+        resp = route.fetch()
+        j = resp.json()
+        j["n_particles"] = 1_000_000
+        route.fulfill(response=resp, json=j)
+
+    page.page.route(re.compile(rf".*/api/v1/jobs/{jid}$"), fake_job)
+    page.goto("#/")
+    page.page.wait_for_selector("#jobs")
+    t0 = time.monotonic()
+    page.goto(f"#/job/{jid}?field=damage")
+    page.page.wait_for_selector("#viewer[data-n='100000']", timeout=60_000)
+    first = time.monotonic() - t0
+    page.page.wait_for_selector("#viewer[data-n='1000000']", timeout=60_000)
+    full = time.monotonic() - t0
+    assert any("max_particles=100000" in u for u in asked), asked
+    assert any("max_particles" not in u for u in asked), asked
+    img = pixels(page.shot("viewer_1e6", "#viewer"))
+    assert non_background_fraction(scene(img)) > 0.05
+    with (page.artifacts / "timings.txt").open("a") as f:
+        f.write(f"  1e6 particles: first picture (1e5 subsample) {first:.2f} s after navigation, full set {full:.2f} s\n")

@@ -1,0 +1,181 @@
+"""The job task: claim the job (lease), run the scenario, beat, report, finish.
+
+The solver (numba) is imported inside the task body, i.e. in the forked pool child, never in
+the worker's main process before fork (see stack.md §3d).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import threading
+import time
+import traceback
+import uuid
+from pathlib import Path
+
+from sphapi.config import get_settings
+from sphapi.db import session_factory
+from sphapi.events import Publisher
+from sphapi.lifecycle import beat, claim, finish
+from sphapi.models import Job
+from sphapi.util import finite_or_none, plain
+
+from .celery_app import TASK_NAME, app
+
+log = logging.getLogger(__name__)
+
+
+def attempt_file(results_dir: Path, job_id: str, attempt: int) -> Path:
+    return results_dir / job_id / f"attempt-{attempt}.h5"
+
+
+def _resume_source(results_dir: Path, job_id: str, attempt: int) -> Path | None:
+    """The newest earlier attempt file with at least one complete snapshot."""
+    from sphcore.io import ResultReader
+
+    for k in range(attempt - 1, 0, -1):
+        p = attempt_file(results_dir, job_id, k)
+        if not p.exists():
+            continue
+        try:
+            r = ResultReader(p)
+            n = r.n_snapshots
+            close = getattr(r, "close", None)
+            if close:
+                close()
+            if n > 0:
+                return p
+        except Exception as exc:  # noqa: BLE001 - an unreadable attempt is skipped
+            log.warning("job %s: attempt %s file unreadable (%s)", job_id, k, exc)
+    return None
+
+
+class _Control:
+    """RunControl for one job: progress to DB + Redis, cancellation from the DB flag."""
+
+    def __init__(self, job_id, owner, settings, Session, pub):
+        self.job_id, self.owner, self.s, self.Session, self.pub = job_id, owner, settings, Session, pub
+        self.lock = threading.Lock()
+        self.stop = False
+        self.lost = False
+        self.last_write = 0.0
+        self.progress: dict | None = None
+        self.n_snapshots = 0
+
+    def _beat(self, progress=None, extra=None):
+        with self.lock, self.Session() as s:
+            try:
+                ours, cancel = beat(s, self.job_id, self.owner, self.s.heartbeat_timeout, progress, extra)
+            except Exception as exc:  # noqa: BLE001 - DB hiccup: keep running, next beat retries
+                log.warning("job %s: heartbeat failed: %s", self.job_id, exc)
+                return
+        if not ours:
+            self.lost = True
+        if cancel:
+            self.stop = True
+
+    # RunControl interface
+    def on_progress(self, info: dict) -> None:
+        p = plain({k: info.get(k) for k in ("step", "time", "t_end", "dt", "wall_seconds", "eta_seconds",
+                                             "energy_error", "n_particles")})
+        self.progress = p
+        now = time.monotonic()
+        if now - self.last_write >= self.s.progress_interval:
+            self.last_write = now
+            self._beat(progress=p)
+            self.pub.publish(self.job_id, "progress", p)
+
+    def on_snapshot(self, index: int, time_: float) -> None:
+        self.n_snapshots = index + 1
+        self._beat(progress=self.progress, extra={"n_snapshots": index + 1})
+        self.pub.publish(self.job_id, "snapshot", {"index": index, "time": time_})
+
+    def should_stop(self) -> bool:
+        return self.stop or self.lost
+
+
+def _heartbeat_loop(ctl: _Control, done: threading.Event, interval: float):
+    while not done.wait(interval):
+        ctl._beat()
+
+
+@app.task(name=TASK_NAME, bind=True, acks_late=True)
+def run_job(self, job_id: str, attempt: int = 1) -> dict:
+    settings = get_settings()
+    Session = session_factory(settings.db_url)
+    pub = Publisher(settings.redis_url)
+    owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    try:
+        with Session() as s:
+            rel = f"{job_id}/attempt-{attempt}.h5"
+            if not claim(s, job_id, attempt, owner, settings.heartbeat_timeout, worker, result_path=rel):
+                job = s.get(Job, job_id)
+                state = None if job is None else (job.status, job.attempt)
+                log.info("job %s attempt %s not claimable (%s); skipping", job_id, attempt, state)
+                return {"skipped": True, "state": state}
+        pub.publish(job_id, "status", {"status": "running", "attempt": attempt, "worker": worker})
+        return _run_claimed(job_id, attempt, owner, settings, Session, pub)
+    finally:
+        pub.close()
+
+
+def _run_claimed(job_id, attempt, owner, settings, Session, pub) -> dict:
+    results = settings.results_path
+    out = attempt_file(results, job_id, attempt)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ctl = _Control(job_id, owner, settings, Session, pub)
+    done = threading.Event()
+    hb = threading.Thread(target=_heartbeat_loop, args=(ctl, done, settings.heartbeat_interval), daemon=True)
+    hb.start()
+    values: dict
+    try:
+        from sphcore.runner import run_scenario
+        from sphcore.schema import Scenario
+
+        with Session() as s:
+            job = s.get(Job, job_id)
+            scenario = Scenario.model_validate(job.scenario)
+        resume = _resume_source(results, job_id, attempt) if attempt > 1 else None
+        t0 = time.monotonic()
+        res = run_scenario(scenario, out, control=ctl, resume_from=resume,
+                           attrs={"job_id": job_id, "attempt": attempt})
+        cost = plain(dict(res.cost or {}))
+        acc = plain(dict(res.accuracy or {}))
+        status = res.status
+        if ctl.lost:
+            log.warning("job %s: lease lost during the run; not writing the result", job_id)
+            return {"lost": True}
+        values = dict(
+            status=status, n_particles=res.n_particles, n_steps=res.steps, n_snapshots=res.snapshots,
+            wall_seconds=finite_or_none(cost.get("wall_seconds", time.monotonic() - t0)),
+            particle_steps_per_second=finite_or_none(cost.get("particle_steps_per_second")),
+            peak_memory_bytes=cost.get("peak_memory_bytes"), cost=cost, accuracy=acc,
+            energy_error=finite_or_none(acc.get("energy_error")),
+            momentum_error=finite_or_none(acc.get("momentum_drift")),
+            diagnostic=plain(res.diagnostic), error=res.error,
+            result_path=str(out.relative_to(results)),
+            resumed_from=str(Path(res.resumed_from).resolve().relative_to(results)) if res.resumed_from else
+            (str(resume.relative_to(results)) if resume else None),
+            progress=plain(dict(ctl.progress or {}, step=res.steps, time=res.time)),
+        )
+        if status == "cancelled":
+            values["error"] = values["error"] or "cancelled by request"
+    except Exception as exc:  # noqa: BLE001 - a crashing job ends failed with its diagnostic
+        log.exception("job %s crashed", job_id)
+        tb = traceback.format_exc(limit=8)
+        values = dict(status="failed", error=f"{type(exc).__name__}: {exc}",
+                      diagnostic={"message": str(exc), "traceback": tb[-4000:]},
+                      result_path=str(out.relative_to(results)) if out.exists() else None,
+                      n_snapshots=ctl.n_snapshots)
+    finally:
+        done.set()
+        hb.join(timeout=5)
+    with ctl.lock, Session() as s:
+        ok = finish(s, job_id, owner, **values)
+    if ok:
+        pub.publish(job_id, "status", {"status": values["status"]})
+        pub.publish(job_id, "done", {"status": values["status"], "error": values.get("error")})
+    return {"status": values["status"], "written": ok}
