@@ -106,9 +106,12 @@ def test_strength_path_with_negligible_shear_matches_fluid_path():
         sim = setup(Scenario.model_validate(dict(base, materials={"m": m})))
         a = sim.arrays
         a["rho"][:] *= 1.0 + 0.01 * np.sin(37.0 * a["x"][:, 0])  # a non-trivial pressure field
+        a["v"][:, 0] += 0.5 * np.sin(29.0 * a["x"][:, 1])  # and a shearing, compressing flow
         sim.evaluate()
         sims.append(sim)
     f, s = sims
     assert np.array_equal(f.pid, s.pid)
     for key in ("dvdt", "drhodt", "dedt"):
-        np.testing.assert_allclose(s.arrays[key], f.arrays[key], rtol=1e-12, atol=1e-12 * np.abs(f.arrays[key]).max())
+        ref = f.arrays[key]
+        assert np.abs(ref).max() > 0
+        np.testing.assert_allclose(s.arrays[key], ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())

@@ -1,0 +1,144 @@
+"""Fracture in the solver: damaged stress, damage localisation in the tensile rod, the basalt impact."""
+
+from __future__ import annotations
+
+import numpy as np
+from scenarios import example, run
+
+from sphcore.runner import setup
+from sphcore.schema import Scenario
+
+BLOCK = {
+    "dim": 2,
+    "materials": {"rock": {"preset": "basalt"}},
+    "bodies": [{"name": "block", "material": "rock", "shape": {"kind": "box", "min": [0.0, 0.0], "max": [0.1, 0.1]}}],
+    "physics": {"artificial_viscosity": {"kind": "none"}},
+    "resolution": {"dx": 0.01},
+    "time": {"t_end": 1e-6},
+    "output": {"snapshot_interval": 1e-6},
+}
+
+
+def _block(damage: float, strain: float, shear: float):
+    sim = setup(Scenario.model_validate(BLOCK))
+    a = sim.arrays
+    a["dmg"][:] = damage ** 0.5  # the solver stores D^(1/dim)
+    a["rho"][:] *= 1.0 + strain
+    a["S"][:, 0, 1] = a["S"][:, 1, 0] = shear
+    a["S"][:, 0, 0], a["S"][:, 1, 1] = shear, -shear
+    sim.evaluate()
+    return a
+
+
+def test_fully_damaged_block_carries_no_tension_and_no_shear():
+    a = _block(damage=1.0, strain=-0.01, shear=1e8)
+    assert np.all(a["p"] < 0.0)  # the EOS itself is in tension
+    assert np.max(np.abs(a["tau"])) == 0.0
+    assert np.max(np.abs(a["dvdt"])) == 0.0
+
+
+def test_fully_damaged_block_still_carries_compression():
+    a = _block(damage=1.0, strain=+0.01, shear=1e8)
+    p = a["p"]
+    assert np.all(p > 0.0)
+    # sigma = -P I only: the shear stress is gone, the pressure is intact
+    np.testing.assert_allclose(a["tau"][:, 0, 0], -p / a["rho"] ** 2, rtol=1e-12)
+    np.testing.assert_array_equal(a["tau"][:, 0, 1], 0.0)
+    assert np.max(np.abs(a["dvdt"])) > 0.0  # the free surfaces are pushed outwards
+
+
+def test_partial_damage_reduces_only_tensile_pressure():
+    d = 0.4
+    t = _block(damage=d, strain=-0.01, shear=0.0)
+    c = _block(damage=d, strain=+0.01, shear=0.0)
+    np.testing.assert_allclose(t["tau"][:, 0, 0], -(1 - d) * t["p"] / t["rho"] ** 2, rtol=1e-12)
+    np.testing.assert_allclose(c["tau"][:, 0, 0], -c["p"] / c["rho"] ** 2, rtol=1e-12)
+
+
+def _rod(speed: float, tmp_path):
+    rate = 2 * speed / 3.0
+    t_end = 0.02 / speed  # same final mean strain (1.3 %) at every speed
+    sc = example(
+        "tensile_rod",
+        bodies=[
+            {"name": "grip_left", "material": "rod", "shape": {"kind": "box", "min": [-1.6, -0.5], "max": [-1.5, 0.5]},
+             "velocity": [-speed, 0.0], "motion": "kinematic", "flaws": False},
+            {"name": "rod", "material": "rod", "shape": {"kind": "box", "min": [-1.5, -0.5], "max": [1.5, 0.5]},
+             "velocity_gradient": [[rate, 0.0], [0.0, 0.0]]},
+            {"name": "grip_right", "material": "rod", "shape": {"kind": "box", "min": [1.5, -0.5], "max": [1.6, 0.5]},
+             "velocity": [speed, 0.0], "motion": "kinematic", "flaws": False},
+        ],
+        resolution={"dx": 0.04},
+        time={"t_end": t_end},
+        output={"snapshot_interval": t_end / 4},
+    )
+    result, rd = run(sc, tmp_path, f"rod_{speed}.h5")
+    assert result.status == "succeeded", result.error
+    return sc, rd
+
+
+def _cracks(rd, width: float) -> int:
+    """Number of transverse cracks: runs of x-bins where most of the rod's width is fully damaged."""
+    s = rd.snapshot(rd.n_snapshots - 1, ["position", "damage"])
+    x, y, dmg = s["position"][:, 0], s["position"][:, 1], s["damage"]
+    inside = np.abs(x) < 1.45
+    edges = np.arange(-1.45, 1.45 + 1e-9, width)
+    cut = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = inside & (x >= lo) & (x < hi)
+        # a crack crosses the bin when broken particles cover most of the width (y extent 1)
+        ys = np.sort(y[sel & (dmg > 0.99)])
+        cut.append(len(ys) > 0 and np.unique(np.round(ys / 0.04)).size >= 0.6 * 25)
+    cut = np.array(cut)
+    return int(np.sum(cut[1:] & ~cut[:-1]) + cut[0])
+
+
+def test_tensile_rod_damage_localises_and_rate_dependence(tmp_path):
+    """Damage concentrates in a few transverse cracks; faster pulling gives more fragments (Grady 1982)."""
+    sc, slow = _rod(0.005, tmp_path)
+    _, fast = _rod(0.02, tmp_path)
+    for rd in (slow, fast):
+        dmg = rd.snapshot(rd.n_snapshots - 1, ["damage"])["damage"]
+        broken = np.mean(dmg > 0.99)
+        assert 0.005 < broken < 0.4, broken  # cracked, but localised: most of the rod is intact
+        assert np.mean(dmg < 0.1) > 0.35  # a bimodal field, not uniform softening
+    n_slow = _cracks(slow, 0.08)
+    n_fast = _cracks(fast, 0.08)
+    assert n_slow >= 1
+    f_slow = slow.fragments(slow.n_snapshots - 1)["count"]
+    f_fast = fast.fragments(fast.n_snapshots - 1)["count"]
+    assert f_fast > f_slow, (f_slow, f_fast, n_slow, n_fast)
+    assert n_fast > n_slow
+
+
+def test_basalt_impact_damage_from_the_impact_site(tmp_path):
+    """Head-on low-resolution Nakamura & Fujiwara impact: finite, energy closes, damage from the impact site.
+
+    At this resolution (7 particles per target radius) the damage front driven by the hoop tension
+    behind the compressive wave stops short of the antipode, and no separate spall layer forms there
+    (docs/validation.md); the test checks what the coarse run does show.
+    """
+    sc = example(
+        "basalt_impact",
+        bodies=[
+            {"name": "target", "material": "basalt", "shape": {"kind": "sphere", "center": [0.0, 0.0, 0.0], "radius": 0.03}, "dx": 0.004},
+            {"name": "projectile", "material": "nylon", "shape": {"kind": "sphere", "center": [0.0, 0.0, 0.0358], "radius": 0.00343},
+             "velocity": [0.0, 0.0, -3200.0], "dx": 0.0015},
+        ],
+        time={"t_end": 2.4e-5},
+        output={"snapshot_interval": 8e-6},
+    )
+    result, rd = run(sc, tmp_path)
+    assert result.status == "succeeded", result.error
+    assert result.accuracy["energy_error"] < 1e-3
+    assert result.accuracy["momentum_drift"] < 1e-10
+    s = rd.snapshot(rd.n_snapshots - 1, ["position", "damage", "material_id"])
+    target = s["material_id"] == 0  # materials are numbered in sorted name order: basalt, nylon
+    z = s["position"][target, 2]
+    d = s["damage"][target]
+    top, bottom, middle = d[z > 0.018].mean(), d[z < -0.018].mean(), d[np.abs(z) < 0.008].mean()
+    assert top > 0.9 and top >= middle > bottom, (top, bottom, middle)
+    fr = rd.fragments(rd.n_snapshots - 1)
+    assert 0.0 < fr["largest_fraction"] <= 1.0
+    series = rd.series()["damaged_fraction"]
+    assert series[0] == 0.0 and series[-1] > 0.0 and np.all(np.diff(series) >= -1e-12)  # damage never heals

@@ -1,0 +1,102 @@
+"""2D validation: colliding rubber rings (tensile instability), rigid rotation of a pre-stressed disc,
+momentum conservation in an impact."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scenarios import example, run
+
+from sphcore.schema import Scenario
+
+
+def _rings(tmp_path, artificial_stress: bool):
+    over = {"resolution": {"dx": 0.001}, "output": {"snapshot_interval": 2e-5}}
+    if not artificial_stress:
+        over["physics"] = {"artificial_stress": {"kind": "none"}}
+    sc = example("rubber_rings", **over)
+    result, rd = run(sc, tmp_path, f"rings_{artificial_stress}.h5")
+    return sc, result, rd
+
+
+def _com_vx(rd, k):
+    s = rd.snapshot(k, ["position", "velocity", "mass"])
+    left = np.arange(len(s["mass"])) < len(s["mass"]) // 2  # bodies are filled in order: left ring first
+    return [np.average(s["velocity"][sel, 0], weights=s["mass"][sel]) for sel in (left, ~left)]
+
+
+def test_rubber_rings_rebound_with_artificial_stress(tmp_path):
+    """Monaghan (2000) / Gray et al. (2001): the rings collide, rebound and separate, energy is kept."""
+    sc, result, rd = _rings(tmp_path, artificial_stress=True)
+    assert result.status == "succeeded", result.error
+    v0 = _com_vx(rd, 0)
+    v1 = _com_vx(rd, rd.n_snapshots - 1)
+    assert v0[0] > 0 > v0[1]
+    assert v1[0] < 0 < v1[1], v1  # each ring's centre of mass has reversed
+    assert result.accuracy["energy_error"] < 0.03
+    series = rd.series()
+    dx, hdx = sc.resolution.dx, sc.resolution.h_over_dx
+    assert np.min(series["min_pair_distance_over_h"]) * hdx > 0.5  # no pair closer than dx/2
+    assert result.accuracy["momentum_drift"] < 1e-10
+
+
+def test_rubber_rings_without_artificial_stress_show_the_tensile_instability(tmp_path):
+    """Plain SPH: particles clump in tension (pairs much closer than the lattice spacing)."""
+    sc, result, rd = _rings(tmp_path, artificial_stress=False)
+    series = rd.series()
+    hdx = sc.resolution.h_over_dx
+    closest = np.min(series["min_pair_distance_over_h"]) * hdx
+    _, with_as, rd_as = _rings(tmp_path, artificial_stress=True)
+    closest_as = np.min(rd_as.series()["min_pair_distance_over_h"]) * hdx
+    assert closest < 0.5 < closest_as, (closest, closest_as)
+
+
+def test_prestressed_disc_rigid_rotation_keeps_invariants_and_turns_the_stress(tmp_path):
+    """Jaumann objectivity (catches Spheral's pre-PR-507 bug): a quarter turn swaps S_xx and S_yy."""
+    sc = example("spinning_prestressed_disc")
+    result, rd = run(sc, tmp_path)
+    assert result.status == "succeeded"
+    s0 = rd.snapshot(0, ["deviatoric_stress"])["deviatoric_stress"]
+    s1 = rd.snapshot(rd.n_snapshots - 1, ["deviatoric_stress"])["deviatoric_stress"]
+
+    def j2(s):
+        szz = -(s[:, 0, 0] + s[:, 1, 1])
+        return 0.5 * (s[:, 0, 0] ** 2 + s[:, 1, 1] ** 2 + szz**2 + 2 * s[:, 0, 1] ** 2)
+
+    np.testing.assert_allclose(j2(s1), j2(s0), rtol=0.01)
+    s_ref = 1e7
+    # a quarter turn: S' = R S R^T with R a 90 degree rotation swaps the diagonal
+    np.testing.assert_allclose(s1[:, 0, 0], -s_ref, rtol=0.01)
+    np.testing.assert_allclose(s1[:, 1, 1], s_ref, rtol=0.01)
+    assert np.max(np.abs(s1[:, 0, 1])) < 0.01 * s_ref
+    # halfway (an eighth of a turn) the stress is pure shear of the same magnitude
+    mid = rd.snapshot(rd.n_snapshots // 2, ["deviatoric_stress"])["deviatoric_stress"]
+    np.testing.assert_allclose(np.abs(mid[:, 0, 1]), s_ref, rtol=0.01)
+
+
+def test_impact_conserves_linear_momentum_to_round_off(tmp_path):
+    """Two elastic discs collide off-centre: linear momentum to round-off; angular momentum within 1 %
+    (the tensor-stress SPH form is not exactly torque-free; measured 0.46 % over the contact)."""
+    sc = Scenario.model_validate(
+        {
+            "dim": 2,
+            "materials": {"rock": {"preset": "granite", "fracture": {"kind": "none"}}},
+            "bodies": [
+                {"name": "a", "material": "rock", "shape": {"kind": "sphere", "center": [-0.021, 0.005], "radius": 0.02}, "velocity": [300.0, 0.0]},
+                {"name": "b", "material": "rock", "shape": {"kind": "sphere", "center": [0.021, -0.005], "radius": 0.02}, "velocity": [-300.0, 0.0]},
+            ],
+            "resolution": {"dx": 0.002},
+            "time": {"t_end": 2e-5},
+            "output": {"snapshot_interval": 1e-5},
+        }
+    )
+    result, rd = run(sc, tmp_path)
+    assert result.status == "succeeded"
+    series = rd.series()
+    p = series["momentum"]
+    scale = np.sum(rd.snapshot(0, ["mass"])["mass"]) * 300.0
+    assert np.max(np.abs(p - p[0])) < 1e-12 * scale
+    L = series["angular_momentum"][:, 2]
+    assert abs(L[0]) > 0  # off-centre: there is angular momentum to keep
+    assert np.max(np.abs(L - L[0])) < 1e-2 * abs(L[0])
+    assert result.accuracy["energy_error"] < 0.01
