@@ -463,6 +463,9 @@ class Scenario(Strict):
     output: Output
     guards: Guards = Field(default_factory=Guards)
     seed: int = Field(12345, ge=0, le=2**63 - 1, description="random seed (flaws, perturbations)")
+    reference: Literal["none", "sod_shock_tube", "elastic_wave", "cantilever_period", "hugoniot_elastic_limit"] = Field(
+        "none", description="analytic reference this scene is checked against (error reported with every run)"
+    )
 
     @model_validator(mode="after")
     def _cross_field(self) -> "Scenario":
