@@ -174,3 +174,41 @@ def test_fluid_linear_pressure_gradient(h_over_dx, within_1_percent):
     rel = np.max(np.linalg.norm(a - want, axis=1)) / np.linalg.norm(want)
     assert (rel < 0.01) == within_1_percent, rel
     assert rel < 0.011
+
+
+def _stress_box(kgc: bool):
+    from sphcore.runner import setup
+    from sphcore.schema import Scenario
+
+    sc = Scenario.model_validate({
+        "dim": 2,
+        "materials": {"m": {"density": 1000.0, "eos": {"kind": "linear", "bulk_modulus": 1e9},
+                            "strength": {"kind": "elastic", "shear_modulus": 1e9}}},
+        "bodies": [{"name": "b", "material": "m", "shape": {"kind": "box", "min": [0.0, 0.0], "max": [0.1, 0.05]}}],
+        "physics": {"artificial_viscosity": {"kind": "none"}, "kernel_gradient_correction": kgc},
+        "resolution": {"dx": 0.0025}, "time": {"t_end": 1e-3}, "output": {"snapshot_interval": 1e-3},
+    })
+    sim = setup(sc)
+    a = sim.arrays
+    x = a["x"]
+    a["S"][:, 0, 1] = a["S"][:, 1, 0] = 1e6 * x[:, 0] / 0.1  # d(sigma_xy)/dx = 1e7 Pa/m
+    a["v"][:, 1] = 3.0 * np.sin(40.0 * x[:, 0])
+    sim.evaluate()
+    reach = 2 * 2.0 * 1.3 * 0.0025  # two supports: the pair term also uses the neighbours' M_j
+    inner = np.all((x > reach) & (x < np.array([0.1, 0.05]) - reach), axis=1)
+    return a, inner
+
+
+def test_kernel_gradient_correction_makes_the_stress_divergence_linear_exact():
+    """Bonet & Lok (1999): with M_i^-1 grad W the interior force of a linear stress field is exact
+    (without it the cubic-spline lattice factor 1.0105 shows), and momentum and energy still balance."""
+    a, inner = _stress_box(kgc=True)
+    expected = 1e7 / 1000.0
+    np.testing.assert_allclose(a["dvdt"][inner, 1], expected, rtol=1e-9)
+    b, _ = _stress_box(kgc=False)
+    assert abs(np.mean(b["dvdt"][inner, 1]) / expected - 1.0) > 5e-3
+    m = a["m"]
+    force = np.sum(m[:, None] * a["dvdt"], axis=0)
+    assert np.all(np.abs(force) < 1e-12 * np.sum(m * np.abs(a["dvdt"][:, 1])))
+    power = np.sum(m * np.sum(a["v"] * a["dvdt"], axis=1)) + np.sum(m * a["dedt"])
+    assert abs(power) < 1e-12 * np.sum(m * np.abs(a["dedt"]))

@@ -7,11 +7,15 @@ import numpy as np
 import pytest
 from scenarios import example, run
 
+from sphcore.neighbours import neighbour_lists
 from sphcore.schema import Scenario
 
 
-def _rings(tmp_path, artificial_stress: bool):
-    over = {"resolution": {"dx": 0.001}, "output": {"snapshot_interval": 2e-5}}
+DX_RINGS = 0.00125  # 8 particles across each ring: affordable in CI, still resolves the instability
+
+
+def _rings(tmp_path, artificial_stress: bool, t_end: float):
+    over = {"resolution": {"dx": DX_RINGS}, "time": {"t_end": t_end}, "output": {"snapshot_interval": 2e-5}}
     if not artificial_stress:
         over["physics"] = {"artificial_stress": {"kind": "none"}}
     sc = example("rubber_rings", **over)
@@ -19,36 +23,53 @@ def _rings(tmp_path, artificial_stress: bool):
     return sc, result, rd
 
 
+def _ring_of(rd):
+    m = rd.snapshot(0, ["mass"])["mass"]
+    return np.arange(len(m)) >= len(m) // 2  # bodies are filled in order: left ring first
+
+
 def _com_vx(rd, k):
-    s = rd.snapshot(k, ["position", "velocity", "mass"])
-    left = np.arange(len(s["mass"])) < len(s["mass"]) // 2  # bodies are filled in order: left ring first
-    return [np.average(s["velocity"][sel, 0], weights=s["mass"][sel]) for sel in (left, ~left)]
+    s = rd.snapshot(k, ["velocity", "mass"])
+    right = _ring_of(rd)
+    return [np.average(s["velocity"][sel, 0], weights=s["mass"][sel]) for sel in (~right, right)]
+
+
+def _closest_same_ring(rd) -> float:
+    """Smallest distance between two particles of the same ring over all snapshots, in units of dx
+    (pairs across the contact are not clumping)."""
+    right = _ring_of(rd)
+    closest = np.inf
+    for k in range(rd.n_snapshots):
+        x = rd.snapshot(k, ["position"])["position"]
+        off, nb = neighbour_lists(np.ascontiguousarray(x), 0.9 * DX_RINGS, 0.0, 0.0)
+        i = np.repeat(np.arange(len(x)), np.diff(off))
+        same = right[i] == right[nb]
+        if same.any():
+            d = np.sqrt(np.sum((x[i[same]] - x[nb[same]]) ** 2, axis=1))
+            closest = min(closest, d.min() / DX_RINGS)
+    return closest
 
 
 def test_rubber_rings_rebound_with_artificial_stress(tmp_path):
-    """Monaghan (2000) / Gray et al. (2001): the rings collide, rebound and separate, energy is kept."""
-    sc, result, rd = _rings(tmp_path, artificial_stress=True)
+    """Monaghan (2000) / Gray et al. (2001): the rings collide, rebound and separate, energy is kept,
+    and no two particles of a ring come closer than half the spacing."""
+    sc, result, rd = _rings(tmp_path, artificial_stress=True, t_end=3.4e-4)
     assert result.status == "succeeded", result.error
     v0 = _com_vx(rd, 0)
     v1 = _com_vx(rd, rd.n_snapshots - 1)
+    v2 = _com_vx(rd, rd.n_snapshots - 2)
     assert v0[0] > 0 > v0[1]
-    assert v1[0] < 0 < v1[1], v1  # each ring's centre of mass has reversed
+    assert v1[0] < -0.3 * v0[0] and v1[1] > 0.3 * v0[0], v1  # each ring's centre of mass has reversed
+    assert abs(v1[0] - v2[0]) < 0.02 * abs(v1[0])  # separated: no more contact force
     assert result.accuracy["energy_error"] < 0.03
-    series = rd.series()
-    dx, hdx = sc.resolution.dx, sc.resolution.h_over_dx
-    assert np.min(series["min_pair_distance_over_h"]) * hdx > 0.5  # no pair closer than dx/2
     assert result.accuracy["momentum_drift"] < 1e-10
+    assert _closest_same_ring(rd) > 0.5
 
 
 def test_rubber_rings_without_artificial_stress_show_the_tensile_instability(tmp_path):
-    """Plain SPH: particles clump in tension (pairs much closer than the lattice spacing)."""
-    sc, result, rd = _rings(tmp_path, artificial_stress=False)
-    series = rd.series()
-    hdx = sc.resolution.h_over_dx
-    closest = np.min(series["min_pair_distance_over_h"]) * hdx
-    _, with_as, rd_as = _rings(tmp_path, artificial_stress=True)
-    closest_as = np.min(rd_as.series()["min_pair_distance_over_h"]) * hdx
-    assert closest < 0.5 < closest_as, (closest, closest_as)
+    """Plain SPH: particles of a ring clump in tension, pairs far closer than the lattice spacing."""
+    sc, result, rd = _rings(tmp_path, artificial_stress=False, t_end=1.6e-4)
+    assert _closest_same_ring(rd) < 0.35
 
 
 def test_prestressed_disc_rigid_rotation_keeps_invariants_and_turns_the_stress(tmp_path):

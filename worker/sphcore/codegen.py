@@ -101,7 +101,7 @@ TRIPS = {
     12: "smoothing_length",
 }
 
-GEN_VERSION = "3"
+GEN_VERSION = "4"
 
 
 def core_hash() -> str:
@@ -147,6 +147,8 @@ def _state_arrays(plan: Plan) -> list[str]:
         a += ["dhdt", "h0", "f_dhdt"]
     if plan.strength:
         a += ["S", "tau", "gradv", "dSdt", "S0", "f_dSdt"]
+    if plan.kernel_gradient_correction:
+        a += ["kgc", "tc"]
     if plan.plasticity:
         a += ["eps_p"]
     if plan.artificial_stress:
@@ -372,6 +374,39 @@ def generate(plan: Plan) -> str:
         s.dedent(2)
         s("")
 
+    # ---------------- kernel-gradient correction matrices ------------------------------------
+    if plan.kernel_gradient_correction:
+        s("@njit(parallel=True, cache=True)")
+        s(f"def correction_pass({state_args}, {mat_args}, prm, {grid_args}):")
+        s.indent()
+        s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]", "for i in prange(n):")
+        s.indent()
+        for a in C:
+            s(f"xi{a} = x[i, {a}]")
+        s("hi = h[i]")
+        for a in C:
+            for b in C:
+                s(f"mc{a}{b} = 0.0")
+        body = ["r = math.sqrt(r2)", f"fac = SIGMA * kernel_dwdq(r / hij) / (hij ** {D + 1} * r) if r > 1e-12 * hij else 0.0",
+                "vj_ = m[j] / rho[j]"]
+        for a in C:
+            for b in C:
+                body += [f"mc{a}{b} -= vj_ * dx{a} * fac * dx{b}"]
+        neighbour_loop(body)
+        # identity where M is singular (isolated particles)
+        for a in C:
+            for b in C:
+                s(f"l{a}{b} = {1.0 if a == b else 0.0}")
+        _emit_corrected_gradient(s, D)
+        for a in C:
+            for b in C:
+                s(f"kgc[i, {a}, {b}] = l{a}{b}")
+        for a in C:
+            for b in C:
+                s(f"tc[i, {a}, {b}] = " + " + ".join(f"tau[i, {a}, {c}] * l{c}{b}" for c in C))
+        s.dedent(2)
+        s("")
+
     # ---------------- main pass: continuity, momentum, energy, velocity gradient, XSPH ---------
     s("@njit(parallel=True, cache=True)")
     s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
@@ -388,7 +423,11 @@ def generate(plan: Plan) -> str:
     for a in C:
         s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
     s("hi = h[i]", "rhoi = rho[i]", "ci = cs[i]")
-    if plan.strength:
+    if plan.kernel_gradient_correction:
+        for a in C:
+            for b in C:
+                s(f"tci{a}{b} = tc[i, {a}, {b}]")
+    elif plan.strength:
         for a in C:
             for b in C:
                 s(f"ti{a}{b} = tau[i, {a}, {b}]")
@@ -405,7 +444,7 @@ def generate(plan: Plan) -> str:
         for a in C:
             for b in C:
                 s(f"l{a}{b} = 0.0")
-    if plan.velocity_gradient_correction:
+    if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
         for a in C:
             for b in C:
                 s(f"mc{a}{b} = 0.0")
@@ -435,7 +474,23 @@ def generate(plan: Plan) -> str:
         ]
     else:
         body += ["piij = 0.0"]
-    if plan.strength:
+    if plan.kernel_gradient_correction:
+        # Bonet & Lok (1999): dv_i = sum m_j (T_i M_i^-1 + T_j M_j^-1) grad_i W + symmetric AV/AS terms;
+        # de_i = -sum m_j (T_i M_i^-1) : (v_ij grad_i W) - 1/2 sum m_j (AV/AS) : (v_ij grad_i W)
+        for a in C:
+            for b in C:
+                body += [f"A{a}{b} = 0.0"]
+        if plan.artificial_stress:
+            body += ["dpij = 0.5 * (dp[i] + dp[j])", "fn = (kernel_w(q) / kernel_w(dpij / hij)) ** as_n"]
+            for a in C:
+                for b in C:
+                    body += [f"A{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])"]
+        for a in C:
+            body += [f"A{a}{a} -= piij"]
+        for a in C:
+            body += [f"acc{a} += mj * (" + " + ".join(f"(tci{a}{b} + tc[j, {a}, {b}] + A{a}{b}) * gw{b}" for b in C) + ")"]
+        body += ["de -= mj * (" + " + ".join(f"(tci{a}{b} + 0.5 * A{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
+    elif plan.strength:
         for a in C:
             for b in C:
                 body += [f"T{a}{b} = ti{a}{b} + tau[j, {a}, {b}]"]
@@ -461,7 +516,7 @@ def generate(plan: Plan) -> str:
         for a in C:
             for b in C:
                 body += [f"l{a}{b} -= vj_ * vij{a} * gw{b}"]
-    if plan.velocity_gradient_correction:
+    if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
         for a in C:
             for b in C:
                 body += [f"mc{a}{b} -= vj_ * dx{a} * gw{b}"]
@@ -480,7 +535,14 @@ def generate(plan: Plan) -> str:
         # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
         s(f"dhdt[i] = -hi * drho / {D}.0")
     if plan.needs_velocity_gradient and plan.strength:
-        if plan.velocity_gradient_correction:
+        if plan.kernel_gradient_correction:
+            for a in C:
+                for b in C:
+                    s(f"a{a}{b} = " + " + ".join(f"l{a}{c} * kgc[i, {c}, {b}]" for c in C))
+            for a in C:
+                for b in C:
+                    s(f"l{a}{b} = a{a}{b}")
+        elif plan.velocity_gradient_correction:
             _emit_corrected_gradient(s, D)
         for a in C:
             for b in C:
@@ -532,6 +594,8 @@ def generate(plan: Plan) -> str:
     s(f"particle_update(t, {state_args}, {mat_args}, prm)")
     if first_pass and plan.density != "summation":
         s(f"first_pass({state_args}, {mat_args}, prm, {grid_args})")
+    if plan.kernel_gradient_correction:
+        s(f"correction_pass({state_args}, {mat_args}, prm, {grid_args})")
     s(f"pair_pass(t, {state_args}, {mat_args}, prm, {grid_args})")
     if plan.strength:
         s(f"stress_rate({state_args}, {mat_args})")

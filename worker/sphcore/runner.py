@@ -252,6 +252,8 @@ def setup(sc: Scenario) -> Simulation:
         a["S"] = np.ascontiguousarray(ps.S)
         for k in ("tau", "gradv", "dSdt", "S0", "f_dSdt"):
             a[k] = np.zeros((n, D, D))
+    if plan.kernel_gradient_correction:
+        a["kgc"], a["tc"] = np.zeros((n, D, D)), np.zeros((n, D, D))
     if plan.plasticity:
         a["eps_p"] = z1()
     if plan.artificial_stress:
@@ -274,6 +276,11 @@ def setup(sc: Scenario) -> Simulation:
         a["n_act"] = np.zeros(n, dtype=np.int64)
         for k in ("dmg", "ddmgdt", "dmg0", "f_ddmgdt"):
             a[k] = z1()
+        if ps.damage is not None and ps.damage.any():
+            # preset damage (bodies[i].initial_damage): store D^(1/dim) and mark ceil(D n_flaws) flaws active
+            # so that the cap (n_act/n_flaws)^(1/dim) keeps it
+            a["dmg"][:] = ps.damage ** (1.0 / D)
+            a["n_act"][:] = np.minimum(np.ceil(ps.damage * a["n_flaws"] - 1e-9), a["n_flaws"]).astype(np.int64)
     if plan.kinematic:
         a["kin"], a["kin_v"], a["kin_c"], a["kin_w"] = ps.kin, ps.kin_v, ps.kin_c, ps.kin_w
     a.update(_materials(sc, ps.material_names))
@@ -312,6 +319,9 @@ def _diagnostic(sim: Simulation, code: int, bad: int) -> dict:
     quantity = TRIPS.get(code, f"code {code}")
     a = sim.arrays
     info: dict[str, Any] = {"quantity": quantity, "time": sim.t, "step": sim.step}
+    if code == 8 and bad < 0:
+        bad = _limiting_particle(sim)
+        info["dt_min"] = float(a["prm"][P["dt_min"]])
     if bad >= 0:
         pid = int(sim.pid[bad])
         xb = a["x"][bad]
@@ -329,6 +339,28 @@ def _diagnostic(sim: Simulation, code: int, bad: int) -> dict:
         info["particles"] = []
         info["message"] = f"{quantity} at t = {sim.t:.6g} s (step {sim.step})"
     return info
+
+
+def _limiting_particle(sim: Simulation) -> int:
+    """Index of the particle with the smallest time-step criterion (mirrors the generated ``time_step``)."""
+    a = sim.arrays
+    prm = a["prm"]
+    c2 = a["cs"] ** 2
+    if sim.plan.strength:
+        ms = a["mat_mu"][a["mat"]]
+        if sim.plan.fracture:
+            ms = ms * (1.0 - np.minimum(a["dmg"] ** sim.sc.dim, 1.0))
+        c2 = c2 + 4.0 * ms / (3.0 * a["rho"])
+    cl = np.sqrt(c2)
+    sig = cl + 1.2 * (prm[P["alpha"]] * cl + prm[P["beta"]] * a["mumax"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt = np.where(sig > 0, prm[P["courant"]] * a["h"] / sig, np.inf)
+        acc = np.sqrt(np.sum(a["dvdt"] ** 2, axis=1))
+        dt = np.minimum(dt, np.where(acc > 0, prm[P["force_factor"]] * np.sqrt(a["h"] / acc), np.inf))
+        rr = np.abs(a["drhodt"]) / a["rho"]
+        dt = np.minimum(dt, np.where(rr > 0, prm[P["courant"]] / rr, np.inf))
+    dt = np.where(np.isnan(dt), -np.inf, dt)  # a NaN criterion (non-finite state) is the culprit
+    return int(np.argmin(dt))
 
 
 def _series_rows(hist: np.ndarray, wall_per_step: float) -> dict[str, np.ndarray]:
@@ -404,6 +436,10 @@ def run_scenario(
     dt0 = sim.evaluate()
     sim.advance(0, sim.t)
     compile_s = time.perf_counter() - tc
+    # time-step-collapse guard: trip when dt < guards.dt_min_fraction * (dt of the initial state; also on resume)
+    dt_ref = min(dt0, sc.integrator.dt_max or math.inf)
+    if math.isfinite(dt_ref) and dt_ref < 1e299:
+        sim.arrays["prm"][P["dt_min"]] = sc.guards.dt_min_fraction * dt_ref
     resumed = None
     snap_index = 0
     if resume_from is not None:
@@ -577,6 +613,9 @@ def run_scenario(
         resumed_from=resumed,
         out_path=str(out_path),
     )
+    from .references import reference_error_of_file  # analytic reference (issue #7): SWMR read of our own file
+
+    accuracy["reference_error"] = reference_error_of_file(sc, out_path)
     writer.set_attrs({"status": status, "cost": cost, "accuracy": accuracy, "diagnostic": diagnostic or {}, "error": error or ""})
     writer.close()
     try:

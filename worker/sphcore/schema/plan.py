@@ -48,6 +48,7 @@ class Plan(BaseModel):
     density: str
     variable_h: bool
     velocity_gradient_correction: bool
+    kernel_gradient_correction: bool
     walls: bool
     kinematic: bool
     periodic: bool
@@ -76,6 +77,7 @@ class Plan(BaseModel):
             ("gravity", "uniform gravity"),
             ("variable_h", "variable smoothing length"),
             ("velocity_gradient_correction", "corrected velocity gradient"),
+            ("kernel_gradient_correction", "corrected kernel gradients in the stress divergence"),
             ("walls", "rigid walls"),
             ("kinematic", "kinematic particle sets"),
             ("periodic", "periodic boundary"),
@@ -117,7 +119,8 @@ def resolve_plan(sc: Scenario) -> Plan:
         gravity=ph.gravity.kind != "none",
         density=ph.density,
         variable_h=sc.resolution.variable_h,
-        velocity_gradient_correction=ph.velocity_gradient_correction,
+        velocity_gradient_correction=ph.velocity_gradient_correction or ph.kernel_gradient_correction,
+        kernel_gradient_correction=ph.kernel_gradient_correction,
         walls=bool(sc.boundaries.walls),
         kinematic=any(b.motion == "kinematic" for b in sc.bodies),
         periodic=sc.boundaries.periodic_x is not None,
