@@ -126,6 +126,7 @@ class ParticleSet:
     kin_v: np.ndarray | None = None
     kin_c: np.ndarray | None = None
     kin_w: np.ndarray | None = None
+    damage: np.ndarray | None = None
     material_names: list[str] = field(default_factory=list)
     body_measure: list[float] = field(default_factory=list)
 
@@ -139,7 +140,7 @@ def build_particles(sc: Scenario) -> ParticleSet:
     dim = sc.dim
     names = sorted(sc.materials)
     xs, vs, rhos, es, hs, ms, mats, dps, bids, Ss = [], [], [], [], [], [], [], [], [], []
-    kins, kvs, kcs, kws = [], [], [], []
+    kins, kvs, kcs, kws, dmgs = [], [], [], [], []
     measures = []
     for bi, b in enumerate(sc.bodies):
         mat = sc.materials[b.material]
@@ -172,6 +173,12 @@ def build_particles(sc: Scenario) -> ParticleSet:
             vel += (pts - c) @ np.asarray(b.velocity_gradient, float).T
         if b.velocity_mode is not None:
             vel[:, 1] += cantilever_mode(pts[:, 0] - b.velocity_mode.clamp_x, b.velocity_mode.length) * b.velocity_mode.tip_velocity
+        if b.velocity_field is not None:
+            vc = np.asarray(b.velocity_field.center, float) if b.velocity_field.center is not None else c
+            r = pts - vc
+            rn = np.sqrt(np.sum(r * r, axis=1))
+            unit = np.divide(r, rn[:, None], out=np.zeros_like(r), where=rn[:, None] > 1e-12 * dx)
+            vel += b.velocity_field.speed * unit
         if b.internal_energy is not None:
             e0 = b.internal_energy
         elif b.pressure is not None and mat.eos.kind == "ideal_gas":
@@ -198,14 +205,28 @@ def build_particles(sc: Scenario) -> ParticleSet:
         kvs.append(np.tile(v0, (n, 1)))
         kcs.append(np.tile(c, (n, 1)))
         kws.append(np.tile(w, (n, 1)))
+        dmgs.append(np.full(n, b.initial_damage or 0.0))
         measures.append(n * dx**dim)
+    e_all = np.concatenate(es)
+    x_all = np.concatenate(xs)
+    m_all = np.concatenate(ms)
+    for k, dep in enumerate(sc.deposits):
+        inside = np.sum((x_all - np.asarray(dep.center, float)) ** 2, axis=1) < dep.radius**2
+        if not inside.any():
+            raise GeometryError(("deposits", k, "radius"), f"deposits[{k}].radius: no particle lies within {dep.radius:g} m of the centre")
+        if dep.profile == "kernel":
+            q = np.sqrt(np.sum((x_all - np.asarray(dep.center, float)) ** 2, axis=1)) / dep.radius
+            w = np.where(q <= 0.5, 1.0 - 6.0 * q**2 + 6.0 * q**3, 2.0 * np.clip(1.0 - q, 0.0, None) ** 3) * inside
+        else:
+            w = inside.astype(float)
+        e_all += dep.energy * w / float(np.sum(m_all * w))
     ps = ParticleSet(
-        x=np.concatenate(xs),
+        x=x_all,
         v=np.concatenate(vs),
         rho=np.concatenate(rhos),
-        e=np.concatenate(es),
+        e=e_all,
         h=np.concatenate(hs),
-        m=np.concatenate(ms),
+        m=m_all,
         mat=np.concatenate(mats),
         dp=np.concatenate(dps),
         body=np.concatenate(bids),
@@ -214,6 +235,7 @@ def build_particles(sc: Scenario) -> ParticleSet:
         kin_v=np.concatenate(kvs),
         kin_c=np.concatenate(kcs),
         kin_w=np.concatenate(kws),
+        damage=np.concatenate(dmgs),
         material_names=names,
         body_measure=measures,
     )

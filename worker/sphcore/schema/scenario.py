@@ -281,6 +281,14 @@ class CantileverMode(Strict):
     tip_velocity: Speed = Field(description="transverse velocity at x = L [m/s]")
 
 
+class RadialVelocity(Strict):
+    """Added radial initial velocity v = speed (x - c)/|x - c| (speed < 0: inward, e.g. the Noh implosion)."""
+
+    kind: Literal["radial"] = "radial"
+    speed: Speed = Field(description="radial speed [m/s]; negative points towards the centre")
+    center: Vector | None = Field(None, description="centre of the field [m]; default: the shape's centre")
+
+
 class Body(Strict):
     """A body: a shape filled with particles on a cubic lattice of spacing ``dx``."""
 
@@ -295,6 +303,9 @@ class Body(Strict):
         None, description="added affine initial velocity G (x - centre) [1/s], dim x dim (e.g. a uniform stretch)"
     )
     velocity_mode: CantileverMode | None = Field(None, description="added initial velocity field (2D/3D)")
+    velocity_field: RadialVelocity | None = Field(
+        None, description="added radial initial velocity field (a particle exactly at the centre gets none)"
+    )
     internal_energy: SpecificEnergy | None = Field(None, description="initial specific internal energy [J/kg]")
     pressure: float | None = Field(None, ge=-1e13, le=1e13, description="initial pressure [Pa] (gases: sets e)")
     initial_deviatoric_stress: list[list[Stress]] | None = Field(
@@ -305,6 +316,12 @@ class Body(Strict):
         description="free: integrated; kinematic: velocity held at v0 + w x (x - centre) (clamped or pulled particle sets)",
     )
     flaws: bool = Field(True, description="deal Weibull flaws to this body if its material fractures")
+    initial_damage: float | None = Field(
+        None, ge=0.0, le=1.0,
+        description="initial scalar damage D in [0, 1] (fracture materials only); D = 1 is a cohesionless granular "
+        "fluid: it keeps compression but no tension or shear. The solver stores D^(1/dim) and marks "
+        "ceil(D n_flaws) flaws active, so the damage cap keeps D",
+    )
     dx: Length | None = Field(None, description="lattice spacing [m]; default resolution.dx")
 
 
@@ -372,6 +389,11 @@ class Physics(Strict):
     )
     velocity_gradient_correction: bool = Field(
         False, description="linear-exact velocity gradient for the stress rate (Randles & Libersky 1996)"
+    )
+    kernel_gradient_correction: bool = Field(
+        False,
+        description="corrected kernel gradients M_i^-1 grad W in the stress divergence (Bonet & Lok 1999): "
+        "linear-exact stress forces at free surfaces, momentum and energy still conserved (solids only)",
     )
 
 
@@ -447,6 +469,23 @@ class Guards(Strict):
     max_neighbours: int = Field(2000, ge=1, le=100000, description="trip when a particle has more neighbours [-]")
 
 
+class Deposit(Strict):
+    """Energy added at t = 0 to the particles inside a sphere (disc in 2D, segment in 1D), e.g. a Sedov blast.
+
+    Each particle inside gets a specific energy on top of its initial one (uniform, or weighted by a cubic
+    spline of r/radius); the deposited total is exactly ``energy``.
+    """
+
+    center: Vector = Field(description="centre [m]")
+    radius: Length = Field(description="radius [m]; must contain at least one particle")
+    energy: float = Field(gt=0.0, le=1e25, description="total energy deposited [J] (per unit length in 2D, per unit area in 1D)")
+    profile: Literal["uniform", "kernel"] = Field(
+        "uniform",
+        description="uniform: the same specific energy E/M_inside in every particle inside; kernel: specific energy "
+        "proportional to the cubic spline W(r/radius) (support = radius), a smooth blast without a hot/cold jump",
+    )
+
+
 class Scenario(Strict):
     """One simulation."""
 
@@ -462,6 +501,7 @@ class Scenario(Strict):
     boundaries: Boundaries = Field(default_factory=Boundaries)
     output: Output
     guards: Guards = Field(default_factory=Guards)
+    deposits: list[Deposit] = Field(default_factory=list, max_length=16, description="energy deposits at t = 0")
     seed: int = Field(12345, ge=0, le=2**63 - 1, description="random seed (flaws, perturbations)")
     reference: Literal["none", "sod_shock_tube", "elastic_wave", "cantilever_period", "hugoniot_elastic_limit"] = Field(
         "none", description="analytic reference this scene is checked against (error reported with every run)"
@@ -511,6 +551,14 @@ class Scenario(Strict):
                 raise ValueError(f"{where}.pressure: give internal_energy or pressure, not both")
             if b.pressure is not None and mat.eos.kind not in ("ideal_gas", "stiffened_gas"):
                 raise ValueError(f"{where}.pressure: only gas EOS bodies (ideal_gas, stiffened_gas) take an initial pressure")
+            if b.velocity_field is not None and b.velocity_field.center is not None and len(b.velocity_field.center) != d:
+                raise ValueError(f"{where}.velocity_field.center: needs {d} entries for dim={d}")
+            if b.initial_damage is not None and mat.fracture.kind == "none":
+                raise ValueError(f"{where}.initial_damage: material {b.material!r} has no fracture model (needs grady_kipp)")
+            if b.pressure is not None and mat.eos.kind == "ideal_gas" and b.pressure < 0.0:
+                raise ValueError(f"{where}.pressure: an ideal gas cannot hold a negative pressure (e = p/((gamma-1) rho) < 0)")
+            if b.pressure is not None and mat.eos.kind == "stiffened_gas" and b.pressure <= -mat.eos.p_inf:
+                raise ValueError(f"{where}.pressure: must exceed -p_inf = {-mat.eos.p_inf:g} Pa (else c^2 <= 0)")
             dx = b.dx or self.resolution.dx
             if dx > 0.5 * _extent(b.shape):
                 raise ValueError(f"{where}.dx: spacing {dx:g} m is too coarse for the body (smallest extent {_extent(b.shape):g} m)")
@@ -519,6 +567,8 @@ class Scenario(Strict):
             raise ValueError("bodies: body names must be unique")
         if self.physics.gravity.kind == "uniform" and len(self.physics.gravity.g) != d:
             raise ValueError(f"physics.gravity.g: needs {d} entries for dim={d}")
+        if self.physics.kernel_gradient_correction and all(m.strength.kind == "none" for m in self.materials.values()):
+            raise ValueError("physics.kernel_gradient_correction: needs a material with strength (elastic or von_mises)")
         if self.physics.density == "summation" and any(m.strength.kind != "none" for m in self.materials.values()):
             raise ValueError("physics.density: summation density is for fluids only; use continuity with strength")
         if self.boundaries.periodic_x is not None:
@@ -536,7 +586,45 @@ class Scenario(Strict):
             raise ValueError("output.snapshot_interval: larger than time.t_end, no snapshot would be written")
         if self.guards.min_neighbours >= self.guards.max_neighbours:
             raise ValueError("guards.min_neighbours: must be below guards.max_neighbours")
+        for i, dep in enumerate(self.deposits):
+            if len(dep.center) != d:
+                raise ValueError(f"deposits[{i}].center: needs {d} entries for dim={d}, got {len(dep.center)}")
+        if self.integrator.fixed_dt is not None:
+            limit, who = _stability_limit(self)
+            if self.integrator.fixed_dt > limit:
+                raise ValueError(
+                    f"integrator.fixed_dt: {self.integrator.fixed_dt:g} s exceeds the explicit stability limit "
+                    f"h/(c + |v|) = {limit:.3g} s of body {who!r} (Courant number above 1 is unstable); "
+                    f"use at most {self.integrator.courant * limit:.3g} s or leave fixed_dt unset"
+                )
         return self
+
+
+def _stability_limit(sc: "Scenario") -> tuple[float, str]:
+    """Smallest h/(c + |v|) over the bodies' initial states [s] and the body that sets it.
+
+    c is the longitudinal wave speed for solids and sqrt(gamma (gamma-1) e) for ideal gases (energy
+    deposits are not included: the run-time time-step-collapse and finiteness guards cover those).
+    """
+    best, who = math.inf, ""
+    for b in sc.bodies:
+        m = sc.materials[b.material]
+        dx = b.dx or sc.resolution.dx
+        h = sc.resolution.h_over_dx * dx
+        if m.eos.kind == "ideal_gas":
+            e = b.internal_energy if b.internal_energy is not None else (b.pressure or 0.0) / ((m.eos.gamma - 1.0) * m.density)
+            c = math.sqrt(m.eos.gamma * (m.eos.gamma - 1.0) * max(e, 0.0))
+        elif m.eos.kind == "stiffened_gas":
+            c = math.sqrt(max(m.eos.gamma * ((b.pressure or 0.0) + m.eos.p_inf) / m.density, 0.0))
+        else:
+            c = m.longitudinal_wave_speed()
+        v = math.sqrt(sum(x * x for x in (b.velocity or [0.0])))
+        if b.velocity_field is not None:
+            v += abs(b.velocity_field.speed)
+        sig = c + v
+        if sig > 0.0 and h / sig < best:
+            best, who = h / sig, b.name
+    return best, who
 
 
 def _extent(shape) -> float:
