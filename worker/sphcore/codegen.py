@@ -101,7 +101,11 @@ TRIPS = {
     12: "smoothing_length",
 }
 
-GEN_VERSION = "4"
+GEN_VERSION = "6"
+
+#: LLVM fast-math flags of the pair loop: contraction (FMA), reciprocal, reassociation, no signed zeros,
+#: approximate functions -- but not nnan/ninf, so NaN still propagates to the guards
+PAIR_FASTMATH = {"contract", "arcp", "reassoc", "nsz", "afn"}
 
 
 def core_hash() -> str:
@@ -204,7 +208,7 @@ def generate(plan: Plan) -> str:
         s(
             "from sphcore.fracture.damage import count_active, damage_rate, damage_cap, crack_speed, damaged_pressure",
         )
-    s("", f"D = {D}", f"SUPPORT = {kern.support!r}", f"SIGMA = {sigma!r}", "")
+    s("", f"D = {D}", f"SUPPORT = {kern.support!r}", f"SIGMA = {sigma!r}", "PAIR_FASTMATH = {" + ", ".join(repr(f) for f in sorted(PAIR_FASTMATH)) + "}", "")
     for name, k in P.items():
         s(f"P_{name.upper()} = {k}")
     for name, k in H.items():
@@ -408,14 +412,14 @@ def generate(plan: Plan) -> str:
         s("")
 
     # ---------------- main pass: continuity, momentum, energy, velocity gradient, XSPH ---------
-    s("@njit(parallel=True, cache=True)")
+    s("@njit(parallel=True, cache=True, fastmath=PAIR_FASTMATH)")
     s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
     s.indent()
     s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]")
     if plan.artificial_viscosity:
         s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
     if plan.artificial_stress:
-        s("as_n = prm[P_AS_N]")
+        s("as_n = int(prm[P_AS_N])")
     if plan.xsph:
         s("xsph_eps = prm[P_XSPH_EPS]")
     s("for i in prange(n):")
@@ -481,7 +485,7 @@ def generate(plan: Plan) -> str:
             for b in C:
                 body += [f"A{a}{b} = 0.0"]
         if plan.artificial_stress:
-            body += ["dpij = 0.5 * (dp[i] + dp[j])", "fn = (kernel_w(q) / kernel_w(dpij / hij)) ** as_n"]
+            body += _artificial_stress_factor()
             for a in C:
                 for b in C:
                     body += [f"A{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])"]
@@ -495,10 +499,7 @@ def generate(plan: Plan) -> str:
             for b in C:
                 body += [f"T{a}{b} = ti{a}{b} + tau[j, {a}, {b}]"]
         if plan.artificial_stress:
-            body += [
-                "dpij = 0.5 * (dp[i] + dp[j])",
-                "fn = (kernel_w(q) / kernel_w(dpij / hij)) ** as_n",
-            ]
+            body += _artificial_stress_factor()
             for a in C:
                 for b in C:
                     body += [f"T{a}{b} += fn * (ri{a}{b} + R[j, {a}, {b}])"]
@@ -843,6 +844,16 @@ def generate(plan: Plan) -> str:
     s(f"    rhs(t, {state_args}, {mat_args}, prm)")
     s(f"    return time_step({state_args}, {mat_args}, prm)")
     return s.text()
+
+
+def _artificial_stress_factor() -> list[str]:
+    """f_ij^n = (W(r)/W(dp))^n with an integer n by repeated multiplication (a float pow per pair is slow)."""
+    return [
+        "fw = kernel_w(q) / kernel_w(0.5 * (dp[i] + dp[j]) / hij)",
+        "fn = fw",
+        "for _ in range(as_n - 1):",
+        "    fn *= fw",
+    ]
 
 
 def _emit_corrected_gradient(s: _Src, D: int):
