@@ -23,7 +23,8 @@ class GeometryError(ValueError):
         self.loc = loc
 
 
-def _lattice(lo, hi, dx, dim, anchor=None):
+def _lattice(lo, hi, dx, dim, anchor=None, offset=0.5):
+    """Cubic lattice points anchor + (k + offset) dx covering [lo, hi] (offset 0.5: cell centres)."""
     axes = []
     for d in range(dim):
         if anchor is None:
@@ -32,7 +33,7 @@ def _lattice(lo, hi, dx, dim, anchor=None):
         else:
             k0 = int(math.floor((lo[d] - anchor[d]) / dx)) - 1
             k1 = int(math.ceil((hi[d] - anchor[d]) / dx)) + 1
-            axes.append(anchor[d] + (np.arange(k0, k1) + 0.5) * dx)
+            axes.append(anchor[d] + (np.arange(k0, k1) + offset) * dx)
     grids = np.meshgrid(*axes, indexing="ij")
     return np.stack([g.ravel() for g in grids], axis=1)
 
@@ -104,7 +105,10 @@ def shape_centre(shape, dim) -> np.ndarray:
 
 def body_points(body: Body, dx: float, dim: int) -> np.ndarray:
     lo, hi, anchor = _bounds(body.shape, dim)
-    pts = _lattice(lo, hi, dx, dim, anchor)
+    if body.lattice == "nodes":  # points on the shape's centre (PySPH's mgrid convention)
+        pts = _lattice(lo, hi, dx, dim, 0.5 * (lo + hi) if anchor is None else shape_centre(body.shape, dim), offset=0.0)
+    else:
+        pts = _lattice(lo, hi, dx, dim, anchor)
     return pts[_inside(body.shape, pts, dim)]
 
 

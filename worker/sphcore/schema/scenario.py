@@ -316,6 +316,11 @@ class Body(Strict):
         description="free: integrated; kinematic: velocity held at v0 + w x (x - centre) (clamped or pulled particle sets)",
     )
     flaws: bool = Field(True, description="deal Weibull flaws to this body if its material fractures")
+    lattice: Literal["cells", "nodes"] = Field(
+        "cells",
+        description="cells: points at the centres of dx cubes (aligned with the shape's centre or lower corner); "
+        "nodes: points on a grid through the shape's centre (PySPH's mgrid convention)",
+    )
     initial_damage: float | None = Field(
         None, ge=0.0, le=1.0,
         description="initial scalar damage D in [0, 1] (fracture materials only); D = 1 is a cohesionless granular "
