@@ -15,6 +15,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from .cli_client import register as _register_client
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="sphlab: SPH for brittle solids, impacts and fracture")
 console = Console(stderr=True)
 
@@ -115,12 +117,31 @@ def info(result: Path = typer.Argument(..., help="result HDF5 file")):
     Console().print(t)
 
 
-try:  # service client commands (submit, jobs, fetch) when the client module is present
-    from .cli_client import register as _register_client
+@app.command()
+def fragments(
+    result: Path = typer.Argument(..., help="result HDF5 file of a fracture run"),
+    snapshot: int = typer.Option(-1, help="snapshot index (negative counts from the end)"),
+    linking_length: float = typer.Option(1.0, help="friends-of-friends linking length in units of the median h"),
+):
+    """Fragments of one snapshot (recomputed from the file): count, largest fraction, N(>m)."""
+    import numpy as np
 
-    _register_client(app)
-except ImportError:  # pragma: no cover - the core can ship without the client
-    pass
+    from .fracture.fragments import find_fragments
+    from .io import ResultReader
+
+    with ResultReader(result) as r:
+        s = r.snapshot(snapshot, ["position", "mass", "velocity", "damage", "smoothing_length"])
+        t = float(r.times()[snapshot])
+    fr = find_fragments(s["position"], s["mass"], s["velocity"], s["damage"], linking_length * float(np.median(s["smoothing_length"])))
+    m, n_ge = fr.cumulative_distribution()
+    print(f"t = {t:.6g} s: {fr.count} fragments, largest fraction {fr.largest_fraction:.4f}")
+    t = Table("rank", "mass (kg)", "N(>=m)", "|v_com| (m/s)")
+    for k in range(min(fr.count, 20)):
+        t.add_row(str(k + 1), f"{m[k]:.4g}", str(int(n_ge[k])), f"{float(np.linalg.norm(fr.com_velocities[k])):.4g}")
+    Console().print(t)
+
+
+_register_client(app)  # service client commands: submit, jobs, fetch, study
 
 
 def main():  # pragma: no cover
