@@ -3,7 +3,8 @@ SHELL := /bin/bash
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+# compiled plans are cached outside the checkout, so a fresh clone on the same machine reuses them
+export NUMBA_CACHE_DIR ?= $(HOME)/.cache/sphlab/numba
 export NUMBA_THREADING_LAYER ?= workqueue
 
 .PHONY: venv frontend browser run test test-core clean
