@@ -19,7 +19,7 @@ from .config import Settings, get_settings
 from .db import session_factory, upgrade_db
 from .errors import refine
 from .events import Publisher
-from .routers import auth, events, jobs, results, scenario
+from .routers import auth, events, jobs, results, scenario, studies
 
 log = logging.getLogger("sphapi")
 
@@ -101,7 +101,11 @@ class Reaper(threading.Thread):
         while not self.stop.wait(st.settings.reaper_interval):
             try:
                 with st.Session() as s:
-                    reap(s, send=st.sender.send, publish=st.publisher.publish)
+                    done = [j for j, action in reap(s, send=st.sender.send, publish=st.publisher.publish) if action != "requeued"]
+                    if done:  # a study whose last run the reaper ended collects its table now
+                        from .studies import finish_studies_of
+
+                        finish_studies_of(s, done, st.settings)
             except Exception as exc:  # noqa: BLE001 - keep reaping
                 log.warning("reaper pass failed: %s", exc)
 
@@ -191,6 +195,7 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
     api.include_router(results.router)
     api.include_router(events.router)
     api.include_router(scenario.router)
+    api.include_router(studies.router)
     app.include_router(api)
 
     dist: Path = settings.frontend_dist

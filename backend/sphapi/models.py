@@ -129,3 +129,26 @@ class JobTag(Base):
     job: Mapped[Job] = relationship(back_populates="tag_rows")
 
     __table_args__ = (Index("ix_job_tags_tag", "tag"),)
+
+
+STUDY_STATUSES = ("running", "succeeded", "failed", "cancelled")
+
+
+class Study(Base):
+    """A study (``sphcore.study.Study``): its runs are ordinary jobs with ``study_id``; the table is
+    collected when the last one ends (``sphapi.studies.maybe_finish``, idempotent)."""
+
+    __tablename__ = "studies"
+
+    id: Mapped[str] = mapped_column(String(36), primary_key=True, default=lambda: str(uuid.uuid4()))
+    owner: Mapped[str] = mapped_column(String(64), ForeignKey("users.name"), nullable=False, index=True)
+    name: Mapped[str] = mapped_column(String(200), nullable=False, default="")
+    spec: Mapped[dict] = mapped_column(JSON, nullable=False)
+    status: Mapped[str] = mapped_column(String(16), nullable=False, default="running", index=True)
+    job_ids: Mapped[list] = mapped_column(JSON, nullable=False, default=list)  # in expansion order
+    params: Mapped[list] = mapped_column(JSON, nullable=False, default=list)  # axis values per run
+    estimate: Mapped[dict | None] = mapped_column(JSON, nullable=True)  # probe + predicted wall time per run
+    table: Mapped[dict | None] = mapped_column(JSON, nullable=True)  # set once every run has ended
+    created_at: Mapped[dt.datetime] = mapped_column(UTCDateTime(), default=utcnow, nullable=False, index=True)
+    finished_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)

@@ -136,3 +136,41 @@ class SessionIn(BaseModel):
 class Me(BaseModel):
     name: str
     is_admin: bool
+
+
+# ---------------------------------------------------------------------------------------------
+# studies
+from sphcore.study import Study as StudySpec  # noqa: E402
+
+
+class StudyCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    study: StudySpec
+    tags: TagListT | None = Field(None, max_length=16, description="tags for every run (plus 'study')")  # type: ignore[valid-type]
+
+
+class StudyRun(BaseModel):
+    index: int
+    params: dict[str, Any]
+    job_id: str
+    status: str
+
+
+class StudyOut(BaseModel):
+    id: str
+    owner: str
+    name: str
+    status: Literal["running", "succeeded", "failed", "cancelled"]
+    spec: dict[str, Any]
+    created_at: dt.datetime
+    finished_at: dt.datetime | None = None
+    n_runs: int
+    runs: list[StudyRun]
+    estimate: dict[str, Any] | None = Field(None, description="probe of the coarsest variant and predicted wall time per run")
+    table: dict[str, Any] | None = Field(None, description="columns, rows, metric, reference, order, pareto (see docs/api.md)")
+    error: str | None = None
+
+
+class StudyList(BaseModel):
+    items: list[StudyOut]
+    total: int

@@ -27,8 +27,58 @@ export interface Accuracy {
   momentum_drift?: number | null;
   angular_momentum_drift?: number | null;
   max_density_change?: number | null;
-  reference_error?: number | null;
+  reference_error?: ReferenceError | null;
   [k: string]: unknown;
+}
+
+/** Error against the scenario's analytic reference: `metric` names the primary value. */
+export interface ReferenceError {
+  kind?: string;
+  metric?: string;
+  value?: number | null;
+  note?: string;
+  [k: string]: unknown;
+}
+
+export interface StudyRow {
+  index: number;
+  status: string;
+  error: number | null;
+  wall_seconds: number | null;
+  predicted_wall_seconds: number | null;
+  n_particles: number | null;
+  steps: number | null;
+  particle_steps: number | null;
+  pareto: boolean;
+  job_id: string | null;
+  [k: string]: unknown;
+}
+
+export interface StudyTable {
+  columns: string[];
+  rows: StudyRow[];
+  axes: string[];
+  metric: string | null;
+  reference: string;
+  order: number | null;
+  pareto: number[];
+  n_runs: number;
+  n_succeeded: number;
+}
+
+export interface Study {
+  id: string;
+  owner: string;
+  name: string;
+  status: 'running' | 'succeeded' | 'failed' | 'cancelled';
+  spec: Record<string, unknown>;
+  created_at: string;
+  finished_at?: string | null;
+  n_runs: number;
+  runs: { index: number; params: Record<string, unknown>; job_id: string; status: string }[];
+  estimate?: Record<string, unknown> | null;
+  table?: StudyTable | null;
+  error?: string | null;
 }
 
 export interface Diagnostic {
@@ -169,6 +219,17 @@ export const api = {
   fragments: (id: string, snapshot?: number) =>
     request<Record<string, unknown>>('GET', `/jobs/${id}/fragments${snapshot !== undefined ? `?snapshot=${snapshot}` : ''}`),
   resultUrl: (id: string) => `${API}/jobs/${id}/result.h5`,
+
+  studies: (params: Record<string, string | number | undefined> = {}) => {
+    const q = new URLSearchParams();
+    for (const [k, v] of Object.entries(params)) if (v !== undefined && v !== '') q.set(k, String(v));
+    return request<{ items: Study[]; total: number }>('GET', `/studies?${q}`);
+  },
+  study: (id: string) => request<Study>('GET', `/studies/${id}`),
+  submitStudy: (study: unknown) => request<Study>('POST', '/studies', { study }),
+  cancelStudy: (id: string) => request<Study>('POST', `/studies/${id}/cancel`),
+  studyExamples: () => request<{ name: string; title: string; description: string; study: Record<string, unknown> }[]>('GET', '/studies/examples'),
+  studyCsvUrl: (id: string) => `${API}/studies/${id}/table.csv`,
 };
 
 /** The list shape of GET /snapshots may be a bare list or {items}. */

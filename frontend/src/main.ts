@@ -8,6 +8,7 @@ import { renderDashboard } from './views/dashboard';
 import { renderJob } from './views/job';
 import { renderLogin } from './views/login';
 import { renderNewJob } from './views/newjob';
+import { renderStudies, renderStudy } from './views/study';
 
 setUnauthorizedHandler(() => {
   state.user = null;
@@ -23,7 +24,7 @@ function topbar() {
   const link = (href: string, label: string) => h('a', { href, class: path === href ? 'active' : '' }, label);
   fill(bar, 
     h('a.brand', { href: '#/' }, h('span.logo', '◍'), ' sphlab'),
-    state.user ? h('nav', link('#/', 'Dashboard'), link('#/new', 'New job')) : null,
+    state.user ? h('nav', link('#/', 'Dashboard'), link('#/new', 'New job'), link('#/studies', 'Studies')) : null,
     h('div.spacer'),
     state.user
       ? h(
@@ -66,6 +67,8 @@ async function route() {
   if (path === '/login') renderLogin(app, params.get('next') || '#/');
   else if (path === '/new') renderNewJob(app, params);
   else if (m) renderJob(app, decodeURIComponent(m[1]), params);
+  else if (path === '/studies') renderStudies(app);
+  else if (path.match(/^\/study\/([^/]+)$/)) renderStudy(app, decodeURIComponent(path.split('/')[2]));
   else renderDashboard(app, params);
 }
 

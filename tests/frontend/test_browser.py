@@ -297,3 +297,31 @@ def test_large_snapshots_load_fast_and_refine(page, live_service, mini_3d_job):
     assert non_background_fraction(scene(img)) > 0.05
     with (page.artifacts / "timings.txt").open("a") as f:
         f.write(f"  1e6 particles: first picture (1e5 subsample) {first:.2f} s after navigation, full set {full:.2f} s\n")
+
+
+def test_study_page_submit_plot_and_click_opens_the_run(page, live_service):
+    """Studies page: the JSON editor submits the shipped example (shrunk), the study page plots error
+    against wall time with the Pareto points highlighted, and a click on a point opens that run."""
+    import json as _json
+
+    from tests.service.scenarios import sod
+
+    tok = live_service.user_token("alice")
+    page.login(tok)
+    page.goto("#/studies")
+    page.page.wait_for_selector("#study-editor")
+    page.page.wait_for_function("document.querySelector('#study-editor').value.includes('axes')")  # the shipped example
+    spec = {"name": "browser-sod", "base": sod(dx=0.01, t_end=0.1, interval=0.05, reference="sod_shock_tube"),
+            "axes": {"dx": [0.02, 0.01, 0.005]}}
+    page.page.fill("#study-editor", _json.dumps(spec))
+    page.page.click("#submit-study")
+    page.page.wait_for_selector("#study-title:has-text('browser-sod')")
+    page.page.wait_for_selector("#study-plot circle.pareto", timeout=120_000)
+    page.page.wait_for_selector(".page-head .badge[data-status='succeeded']", timeout=120_000)
+    page.page.wait_for_selector("#study-summary:has-text('observed order')")
+    assert page.page.locator("#study-table tbody tr").count() == 3
+    page.shot("study_page")
+    page.page.locator("#study-plot circle.pareto").first.click()
+    page.page.wait_for_selector("#job-title")
+    assert "#/job/" in page.page.url
+    page.page.wait_for_selector("#job-study")  # the run links back to its study

@@ -113,6 +113,71 @@ def register(app: typer.Typer) -> None:
             tmp.replace(out)
         typer.echo(str(out))
 
+    _register_study(app)
+
+
+def _register_study(app: typer.Typer) -> None:
+    @app.command("study")
+    def study(spec: Path = typer.Argument(..., exists=True, dir_okay=False, help="study JSON file (base scenario + axes)"),
+              wait: bool = typer.Option(False, "--wait", help="wait for every run, then print the table"),
+              local: bool = typer.Option(False, "--local", help="run the study in this process (no server)"),
+              out: Path = typer.Option(Path("study-runs"), "--out", help="with --local: folder for the runs' HDF5 files"),
+              estimate_only: bool = typer.Option(False, "--estimate", help="only predict each run's wall time (in process)"),
+              csv_out: Optional[Path] = typer.Option(None, "--csv", help="also write the table as CSV"),
+              tag: list[str] = typer.Option([], "--tag", "-t", help="tag for every run (repeatable)"),
+              url: Optional[str] = typer.Option(None, "--url", help=URL_HELP),
+              token: Optional[str] = typer.Option(None, "--token", help=TOKEN_HELP)):
+        """Submit a study (its runs fan out over the workers); with --wait print the table of error against cost."""
+        from pydantic import ValidationError
+
+        from .study import Study, format_table, table_csv
+
+        try:
+            st = Study.model_validate(json.loads(spec.read_text()))
+        except (ValidationError, json.JSONDecodeError) as exc:
+            typer.echo(f"error: {spec}: {exc}", err=True)
+            raise typer.Exit(2)
+        if estimate_only or local:
+            from .study import coarsest, predict, probe_cost, run_local
+
+            if estimate_only:
+                probe = probe_cost(coarsest(st))
+                typer.echo(f"probe: {probe['seconds_per_particle_step']:.3g} s per particle-step "
+                           f"({probe['n_particles']} particles, {probe['steps']} steps)")
+                total = 0.0
+                for p in predict(st, probe):
+                    total += p["predicted_wall_seconds"]
+                    typer.echo(f"  {p['params']}: {p['n_particles']} particles x {p['steps']} steps -> "
+                               f"~{p['predicted_wall_seconds']:.1f} s")
+                typer.echo(f"total ~{total:.1f} s")
+                return
+            res = run_local(st, out, log=lambda m: typer.echo(m, err=True))
+            table = res["table"]
+        else:
+            with _client(url, token) as c:
+                r = c.post("/studies", json={"study": json.loads(spec.read_text()), "tags": tag})
+                if r.status_code != 201:
+                    _fail(r)
+                s = r.json()
+                typer.echo(s["id"])
+                if not wait:
+                    return
+                while s["status"] == "running":
+                    time.sleep(1.0)
+                    s = c.get(f"/studies/{s['id']}").json()
+                    done = sum(1 for x in s["runs"] if x["status"] not in ("queued", "running"))
+                    typer.echo(f"\r{done}/{s['n_runs']} runs done", nl=False, err=True)
+                typer.echo("", err=True)
+                table = s["table"]
+                if table is None:
+                    typer.echo(f"error: {s.get('error') or 'no table'}", err=True)
+                    raise typer.Exit(1)
+        typer.echo(format_table(table))
+        if csv_out:
+            csv_out.write_text(table_csv(table))
+        if table["n_succeeded"] < table["n_runs"]:
+            raise typer.Exit(1)
+
 
 def _follow(c, job) -> None:
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn

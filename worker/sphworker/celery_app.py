@@ -16,6 +16,7 @@ from celery import Celery
 from sphapi.config import Settings, get_settings
 
 TASK_NAME = "sphlab.run_job"
+PROBE_TASK = "sphlab.study_probe"  # a study's cost probe (a few steps of its coarsest variant)
 
 
 def make_celery(settings: Settings | None = None, *, include_tasks: bool = False) -> Celery:
@@ -29,7 +30,7 @@ def make_celery(settings: Settings | None = None, *, include_tasks: bool = False
         task_ignore_result=True,
         result_backend=None,
         task_default_queue=s.task_queue,
-        task_routes={TASK_NAME: {"queue": s.task_queue}},
+        task_routes={TASK_NAME: {"queue": s.task_queue}, PROBE_TASK: {"queue": s.task_queue}},
         task_serializer="json",
         accept_content=["json"],
         broker_transport_options={"visibility_timeout": vt, "socket_timeout": 30, "socket_connect_timeout": 5},

@@ -22,7 +22,7 @@ from sphapi.lifecycle import beat, claim, finish
 from sphapi.models import Job
 from sphapi.util import finite_or_none, plain
 
-from .celery_app import TASK_NAME, app
+from .celery_app import PROBE_TASK, TASK_NAME, app
 
 log = logging.getLogger(__name__)
 
@@ -178,4 +178,48 @@ def _run_claimed(job_id, attempt, owner, settings, Session, pub) -> dict:
     if ok:
         pub.publish(job_id, "status", {"status": values["status"]})
         pub.publish(job_id, "done", {"status": values["status"], "error": values.get("error")})
+        _after_study_run(job_id, settings, Session)
     return {"status": values["status"], "written": ok}
+
+
+def _after_study_run(job_id, settings, Session) -> None:
+    """The last run of a study to end collects the study's table (idempotent; see sphapi.studies)."""
+    from sphapi.studies import maybe_finish
+
+    try:
+        with Session() as s:
+            job = s.get(Job, job_id)
+            if job is not None and job.study_id:
+                maybe_finish(s, job.study_id, settings)
+    except Exception as exc:  # noqa: BLE001 - GET /studies/{id} collects it later
+        log.warning("job %s: collecting its study failed: %s", job_id, exc)
+
+
+@app.task(name=PROBE_TASK, bind=True, acks_late=True)
+def probe_study(self, study_id: str) -> dict:
+    """Run a study's coarsest variant for a few steps; store the predicted wall time of every run."""
+    from sphapi.models import Study
+    from sphapi.studies import set_estimate
+
+    settings = get_settings()
+    Session = session_factory(settings.db_url)
+    with Session() as s:
+        st = s.get(Study, study_id)
+        if st is None:
+            return {"skipped": True}
+        spec_d = st.spec
+    try:
+        from sphcore.study import Study as StudySpec
+        from sphcore.study import coarsest, predict, probe_cost
+
+        spec = StudySpec.model_validate(spec_d)
+        probe = probe_cost(coarsest(spec))
+        runs = predict(spec, probe)
+        est = {"probe": probe, "runs": runs, "total_predicted_wall_seconds": sum(r["predicted_wall_seconds"] for r in runs),
+               "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    except Exception as exc:  # noqa: BLE001 - the estimate is optional
+        log.exception("study %s: probe failed", study_id)
+        est = {"error": f"{type(exc).__name__}: {exc}"}
+    with Session() as s:
+        set_estimate(s, study_id, est, settings)
+    return {"study_id": study_id, "ok": "error" not in est}

@@ -130,7 +130,7 @@ def get_job(job: JobDep):
 
 @router.post("/{job_id}/cancel", response_model=JobOut, summary="Cancel (owner or admin)",
              responses={403: {"description": "not the owner"}, 409: {"description": "already finished"}})
-def cancel_job(job: JobDep, db: DB, user: CurrentUser, publisher=Depends(get_publisher)):
+def cancel_job(job: JobDep, db: DB, user: CurrentUser, settings: SettingsDep, publisher=Depends(get_publisher)):
     require_owner(job, user)
     if job.status in TERMINAL:
         raise HTTPException(409, f"job {job.id} already {job.status}")
@@ -141,6 +141,11 @@ def cancel_job(job: JobDep, db: DB, user: CurrentUser, publisher=Depends(get_pub
     publisher.publish(job.id, "status", {"status": job.status, "cancel_requested": True})
     if job.status == "cancelled":
         publisher.publish(job.id, "done", {"status": "cancelled"})
+        if job.study_id:  # it may be the last run of a study: collect the study's table
+            from ..studies import maybe_finish
+
+            maybe_finish(db, job.study_id, settings)
+            db.refresh(job)
     return job_out(job)
 
 

@@ -137,7 +137,7 @@ export function renderDashboard(app: HTMLElement, params: URLSearchParams) {
       h('h1', 'Lab results'),
       h('div.spacer'),
       h('a.button.primary', { href: '#/new' }, '+ New job')),
-    h('div.toolbar', q, status, owner, mine, tag, ownersList, tagsList, h('div.spacer'), count, compareBtn),
+    h('div.toolbar', q, status, owner, mine, tag, ownersList, tagsList, h('div.spacer'), count, compareBtn, h('a.button#studies-link', { href: '#/studies', title: 'accuracy against cost over a set of runs' }, 'Studies')),
     h('div.table-wrap', table),
     compareBox,
   );
@@ -191,6 +191,7 @@ export function renderDashboard(app: HTMLElement, params: URLSearchParams) {
         },
       }, 're-run'),
       h('a.icon', { href: `#/new?from=${id}`, title: 'edit the scenario and submit a new job' }, 'edit'),
+      j.study_id ? h('a.icon.study', { href: `#/study/${j.study_id}`, title: 'the study this run belongs to' }, 'study') : null,
       j.status === 'succeeded' || j.status === 'failed' || j.status === 'cancelled'
         ? h('a.icon', { href: api.resultUrl(id), download: `${j.name}.h5`, title: 'download the HDF5 result' }, 'h5')
         : null,

@@ -60,6 +60,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
         canCancel ? h('button.danger#cancel-job', { onclick: async () => { await api.cancel(id).catch((e) => toast(e.message, 'error')); refresh(); } }, 'Cancel') : null,
         h('button#rerun-job', { onclick: async () => { try { const nj = await api.rerun(id); go(`#/job/${nj.id}`); } catch (e) { toast((e as Error).message, 'error'); } } }, 'Re-run'),
         h('a.button', { href: `#/new?from=${id}` }, 'Edit & re-run'),
+        job.study_id ? h('a.button#job-study', { href: `#/study/${job.study_id}` }, 'Study') : null,
         finished ? h('a.button#download-h5', { href: api.resultUrl(id), download: `${job.name}.h5` }, '⤓ HDF5') : null,
         state.user && (state.user.name === job.owner || state.user.is_admin) && finished
           ? h('button.danger.small', { onclick: async () => { if (confirm(`Delete job ${job.name}?`)) { await api.remove(id).catch((e) => toast(e.message, 'error')); go('#/'); } } }, 'Delete')
@@ -466,7 +467,8 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
           accRow('momentum drift', acc.momentum_drift ?? (job as S).momentum_error),
           accRow('angular momentum drift', acc.angular_momentum_drift),
           accRow('max density change', acc.max_density_change, 0.05, 0.2),
-          accRow('reference error', acc.reference_error, 0.02, 0.1))),
+          accRow(`reference error${acc.reference_error?.metric ? ` (${acc.reference_error.metric})` : ''}`, acc.reference_error?.value, 0.02, 0.1),
+          acc.reference_error?.note ? h('tr', h('td', 'reference'), h('td.muted', acc.reference_error.note)) : null)),
       h('details.panel',
         h('summary', 'Scenario (JSON)'),
         h('button.small', { onclick: () => download(URL.createObjectURL(new Blob([JSON.stringify(job.scenario, null, 2)], { type: 'application/json' })), `${job.name}.json`) }, '⤓ scenario.json'),

@@ -1,0 +1,166 @@
+"""Write docs/accuracy.md and docs/img/accuracy_*.png from the studies run by run.py."""
+
+from __future__ import annotations
+
+import datetime as dt
+import math
+from pathlib import Path
+
+from sphcore.study import format_table
+
+#: one paragraph per study: what a user should pick (written after reading the measured tables)
+ADVICE: dict[str, str] = {
+    "sod": (
+        "Keep the cubic spline and buy accuracy with particles. At equal dx it beats Wendland C2 (same 2h "
+        "support, same cost per particle-step) by 5-12 % and the quintic spline (3h support, 1.3-1.5x the wall "
+        "time) by 20-35 % down to dx = 0.00125; only at dx = 0.000625 does the quintic come out ahead "
+        "(L1 density 0.0045 against 0.0048) and it pays 1.5x the time for those 5 %. The L1 error converges "
+        "slowly (observed order 0.65-0.83: the shock and the contact are smeared over a few h whatever dx is), "
+        "while each halving of dx costs 4x (twice the particles, twice the steps): 0.018 costs 0.14 s, 0.010 "
+        "0.35 s, 0.0065 1.6 s and 0.0048 6.4 s. For a quick look dx = 0.0025 (400 left-state particles) is "
+        "the knee of the curve; the example's default."
+    ),
+    "cantilever": (
+        "Run the plate as shipped (velocity- and kernel-gradient corrections) at dx = 0.002, ten particles "
+        "through the thickness, with Courant 0.3: the first quarter period comes out 7.2 % long in about a "
+        "minute. Going to dx = 0.00133 (15 particles) costs 6-7x the time and changes the error by less than "
+        "0.1 % (7.18 %): the corrected scheme has converged, and the 7 % that is left is not a resolution "
+        "error (candidates: the smeared clamp, which makes the effective free length longer than L, and the "
+        "thin-plate formula itself, which ignores shear and rotary inertia at H/L = 0.1). At dx = 0.004 (five "
+        "particles through the thickness) no setting is usable (36 %). Halving the Courant factor changes the "
+        "period by less than 1e-4 relative at every resolution and doubles the cost: the time step is not "
+        "where this error comes from. The period is measured over the first quarter only (T = 4 x the first "
+        "zero crossing of the tip velocity)."
+    ),
+    "cantilever_plain": (
+        "Without the corrections the plate is too soft and converges at first order: 38 %, 18 % and 12 % at "
+        "dx = 0.004, 0.002 and 0.00133 (order 1.03), so reaching the corrected scheme's 7 % would take roughly "
+        "dx = 0.0008: about 7800 particles and 41000 steps, some ten minutes by the measured cost per "
+        "particle-step, against one minute for the corrected run at dx = 0.002 that reaches the same 7 %. The "
+        "corrections cost about 1.7x per particle-step (8.2 s against 4.8 s at dx = 0.004). Always switch them on for bending; as for "
+        "the corrected plate, the Courant factor does not matter (identical errors to 6 digits at 0.3 and 0.15). "
+        "(For reference, the issue quoted about 12 % at dx = 0.002 with the velocity-gradient correction alone; "
+        "this table has neither correction.)"
+    ),
+    "elastic_wave": (
+        "dx = 0.001 (300 particles in the 0.3 m bar) is enough: the front position error falls from 7.8 % "
+        "at dx = 0.002 to 2.5 % at 0.001, then only to 1.9 % and 1.6 % for 3x and 13x the wall time. The "
+        "remaining error does not come from the particle count: on a uniform 1-D lattice the cubic-spline "
+        "gradient sum at h = 1.5 dx is 0.988, which sets the SPH wave speed; change h_over_dx (or the kernel) "
+        "rather than dx if the front must be closer than 2 %. The stress behind the front is within 0.2 % of rho c_L v0 "
+        "from dx = 0.001 on (1.5 % at 0.002)."
+    ),
+}
+
+
+def _plot(name: str, study, table: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in table["rows"] if r["error"] and r["wall_seconds"]]
+    others = [a for a in table["axes"] if a != "dx"]
+    groups: dict[str, list] = {}
+    for r in rows:
+        groups.setdefault(", ".join(f"{a}={r[a]}" for a in others) or "runs", []).append(r)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=110)
+    for label, grp in groups.items():
+        grp = sorted(grp, key=lambda r: r["wall_seconds"])
+        ax.plot([r["wall_seconds"] for r in grp], [r["error"] for r in grp], "o-", ms=5, lw=1, label=label)
+        for r in grp:
+            if "dx" in r:
+                ax.annotate(f"{r['dx']:.3g}", (r["wall_seconds"], r["error"]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    front = [table["rows"][i] for i in table["pareto"]]
+    ax.plot([r["wall_seconds"] for r in front], [r["error"] for r in front], "s--", ms=10, mfc="none", mec="C3",
+            color="C3", lw=1, label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time [s]")
+    ax.set_ylabel(f"error: {table['metric']}")
+    ax.set_title(study.name, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _orders(table: dict) -> str:
+    lines = []
+    for o in table.get("orders") or []:
+        rest = ", ".join(f"{k}={v}" for k, v in o.items() if k != "order")
+        lines.append(f"{rest or 'all runs'}: {o['order']:.2f}" if o["order"] is not None else f"{rest}: –")
+    return "; ".join(lines)
+
+
+def _extra(name: str, table: dict) -> str:
+    """Secondary metrics per run (what reference_error measured besides the ranking error)."""
+    keys = [k for k in table["columns"] if k.startswith("ref_") and not k.endswith("_signed") and k not in ("ref_n", "ref_time")]
+    signed = [k for k in table["columns"] if k.endswith("_signed")]
+    keys = [k for k in keys if k != f"ref_{table['metric']}"] + signed
+    if not keys:
+        return ""
+    axes = table["axes"]
+    head = "| " + " | ".join(axes + [k[4:] for k in keys]) + " |"
+    out = [head, "|" + "---|" * (len(axes) + len(keys))]
+    for r in table["rows"]:
+        cells = [f"{r[k]:.5g}" if isinstance(r.get(k), float) else (str(r[k]) if isinstance(r.get(k), int) else "") for k in keys]
+        out.append("| " + " | ".join([str(r.get(a)) for a in axes] + cells) + " |")
+    return "\n".join(out)
+
+
+def write_report(studies: dict, results: dict, doc: Path, img: Path, machine: str) -> None:
+    img.mkdir(parents=True, exist_ok=True)
+    parts = [
+        "# What accuracy costs",
+        "",
+        "Generated by `benchmarks/accuracy/run.py` (in process, one run after another) on "
+        f"{dt.date.today().isoformat()}, {machine}. Wall times are whole runs (compile from the Numba cache, "
+        "setup, stepping, output); the machine was shared with other work while they ran, so compare "
+        "`particle-steps/s` across rows before trusting a small wall-time difference. `predicted s` is the "
+        "estimate made before running from a 20-step probe of the study's coarsest variant "
+        "(particles x steps x measured cost per particle-step, see `sphcore.study.predict`).",
+        "",
+        "The probe is good for the 2-D plate (within 10 % where the machine was not loaded) but low by 2x "
+        "(elastic wave) to 4x (Sod) in 1-D: its 20 steps are taken before the waves have formed, when the pair "
+        "loops skip most of the viscosity and stress work; read it as a lower bound there. (A study whose "
+        "runs were rebuilt from cached files with `--report-only` took its probe when the report was written.)",
+        "",
+        "Errors are those every run now reports in `accuracy.reference_error` (`sphcore/references.py`): the "
+        "`value` of the scene's analytic reference. The Pareto front (marked `*`) holds the runs that no other "
+        "run beats in both wall time and error (it counts differences in the sixth digit, so runs that differ only "
+        "in the Courant factor can both be on it). The observed order is the least-squares slope of log error "
+        "against log dx.",
+        "",
+    ]
+    for name, res in results.items():
+        st = studies[name]
+        t = res["table"]
+        png = img / f"accuracy_{name}.png"
+        _plot(name, st, t, png)
+        probe = res.get("probe") or {}
+        parts += [
+            f"## {st.name}",
+            "",
+            f"Base scene `{st.base.name}`; axes {', '.join(f'{a} = {getattr(st.axes, a)}' for a in st.axes.varied())}; "
+            f"error {t['metric']} against {t['reference']}. " + (st.description or ""),
+            "",
+            format_table(t),
+            "",
+        ]
+        o = _orders(t)
+        if o:
+            parts += [f"Observed order per setting: {o}.", ""]
+        ex = _extra(name, t)
+        if ex:
+            parts += ["Other measured errors (signed: + means too large/too long):", "", ex, ""]
+        if probe:
+            tot_p = sum(r["predicted_wall_seconds"] or 0 for r in t["rows"])
+            tot_a = sum(r["wall_seconds"] or 0 for r in t["rows"])
+            parts += [f"Estimate: probe {probe['seconds_per_particle_step'] * 1e6:.3g} µs per particle-step at "
+                      f"{probe['n_particles']} particles; predicted {tot_p:.1f} s in all, measured {tot_a:.1f} s.", ""]
+        parts += [f"![{st.name}](img/accuracy_{name}.png)", ""]
+        if name in ADVICE:
+            parts += ["**What to pick.** " + ADVICE[name], ""]
+    doc.write_text("\n".join(parts))
