@@ -15,7 +15,7 @@ Equations (see docs/physics.md for sources):
 * continuity      drho_i/dt = rho_i sum_j (m_j/rho_j) v_ij . grad_i W_ij
 * momentum        dv_i/dt   = sum_j m_j (T_i + T_j + f_ij^n (R_i + R_j) - Pi_ij I) . grad_i W_ij + g,
                   with T = sigma / rho^2 and sigma = -P_hat I + (1 - D) S
-* energy          de_i/dt   = -1/2 sum_j m_j (T_i + T_j + f^n (R_i + R_j) - Pi_ij I) : (v_ij (x) grad_i W_ij)
+* energy          de_i/dt   = -sum_j m_j (T_i + 1/2 (f^n (R_i + R_j) - Pi_ij I)) : (v_ij (x) grad_i W_ij)
 * velocity grad.  (dv_a/dx_b)_i = -sum_j (m_j/rho_j) v_ij,a grad_b W_ij  [times M_i^-1 if corrected]
 * Hooke/Jaumann   dS/dt = 2 mu (eps_dot - tr(eps_dot)/3 I) + W S - S W
 """
@@ -101,7 +101,7 @@ TRIPS = {
     12: "smoothing_length",
 }
 
-GEN_VERSION = "6"
+GEN_VERSION = "7"
 
 #: LLVM fast-math flags of the pair loop: contraction (FMA), reciprocal, reassociation, no signed zeros,
 #: approximate functions -- but not nnan/ninf, so NaN still propagates to the guards
@@ -507,12 +507,14 @@ def generate(plan: Plan) -> str:
             body += [f"T{a}{a} -= piij"]
         for a in C:
             body += [f"acc{a} += mj * (" + " + ".join(f"T{a}{b} * gw{b}" for b in C) + ")"]
-        body += ["de -= 0.5 * mj * (" + " + ".join(f"T{a}{b} * vij{a} * gw{b}" for a in C for b in C) + ")"]
+        # own-stress energy form: de_i = -sum m_j (T_i + X_ij/2) : (v_ij grad W), X = AV + AS (conservative, and
+        # a particle's work term vanishes with its own stress, so e cannot be driven negative by a neighbour)
+        body += ["de -= mj * (" + " + ".join(f"0.5 * (T{a}{b} + ti{a}{b} - tau[j, {a}, {b}]) * vij{a} * gw{b}" for a in C for b in C) + ")"]
     else:
         body += ["Tij = ti - p[j] / (rhoj * rhoj) - piij"]
         for a in C:
             body += [f"acc{a} += mj * Tij * gw{a}"]
-        body += ["de -= 0.5 * mj * Tij * vgw"]
+        body += ["de -= mj * (ti - 0.5 * piij) * vgw"]
     if plan.needs_velocity_gradient:
         for a in C:
             for b in C:
@@ -754,6 +756,18 @@ def generate(plan: Plan) -> str:
     s.dedent()
     s("")
 
+    # a non-finite position after the first stage would reach the cell build of the second right-hand
+    # side (NaN/inf cell indices crash the process): stop the step there with trip code 1
+    s("@njit(cache=True)")
+    s("def positions_finite(x):")
+    s.indent()
+    s("for i in range(x.shape[0]):")
+    for a in C:
+        s(f"    if not math.isfinite(x[i, {a}]):", "        return 1, i")
+    s("return 0, -1")
+    s.dedent()
+    s("")
+
     # ---------------- diagnostics row --------------------------------------------------------
     s("@njit(cache=True)")
     s(f"def record(row, t, dt, {state_args}, prm):")
@@ -819,12 +833,14 @@ def generate(plan: Plan) -> str:
         # Heun: y* = y0 + dt f(y0); y1 = y0 + dt/2 (f(y0) + f(y*))
         s(f"stage({state_args}, dt, 0.0)")
         s(f"correct(t + dt, False, {state_args}, {mat_args}, prm{wall_args})")
+        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
         s(f"rhs(t + dt, {state_args}, {mat_args}, prm)")
         s(f"stage({state_args}, 0.5 * dt, 0.5 * dt)")
     else:
         # RK2 midpoint: y1/2 = y0 + dt/2 f(y0); y1 = y0 + dt f(y1/2)
         s(f"stage({state_args}, 0.5 * dt, 0.0)")
         s(f"correct(t + 0.5 * dt, False, {state_args}, {mat_args}, prm{wall_args})")
+        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
         s(f"rhs(t + 0.5 * dt, {state_args}, {mat_args}, prm)")
         s(f"stage({state_args}, 0.0, dt)")
     s("t += dt")

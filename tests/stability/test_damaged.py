@@ -1,0 +1,67 @@
+"""Scene 3: fully damaged material (initial_damage = 1) slumps like a fluid of the same EOS."""
+
+from __future__ import annotations
+
+import numpy as np
+from stability_helpers import all_finite, dt_ratio, hard, raw, run
+
+from sphcore.schema import Scenario
+
+G, H0 = 9.81, 0.1
+
+
+def _fluid() -> Scenario:
+    d = raw("damaged_column_2d")
+    d["materials"]["rubble"] = {"density": 1000.0, "eos": d["materials"]["rubble"]["eos"]}
+    del d["bodies"][0]["initial_damage"]
+    return Scenario.model_validate(d)
+
+
+def _fronts(rd):
+    out = []
+    for k in range(rd.n_snapshots):
+        x = rd.snapshot(k, ["position"])["position"]
+        out.append((x[:, 0].max(), x[:, 1].max()))
+    return np.array(out)
+
+
+def test_fully_damaged_column_slumps_like_the_fluid(tmp_path):
+    res_d, rd_d = run(hard("damaged_column_2d"), tmp_path, "damaged.h5")
+    res_f, rd_f = run(_fluid(), tmp_path, "fluid.h5")
+    # q floors: the damaged solid takes no tension (measured 0.22); the fluid's linear EOS does, and its free
+    # surface pairs up a little (tensile instability, measured 0.078)
+    for res, rd, q_floor in ((res_d, rd_d, 0.15), (res_f, rd_f, 0.05)):
+        assert res.status == "succeeded", res.error
+        assert all_finite(rd)
+        s = rd.series()
+        print("q_min", np.min(s["min_pair_distance_over_h"][1:]), "dt ratio", dt_ratio(rd), "energy", res.accuracy["energy_error"])
+        assert np.min(s["min_pair_distance_over_h"][1:]) > q_floor
+        assert dt_ratio(rd) > 0.5  # measured 0.99
+        assert np.min(s["min_neighbours"][1:]) >= 2 and np.max(s["max_neighbours"]) <= 30
+        # gravity and a frictionless floor: total energy may only fall (AV, the floor's inelastic clip)
+        E = s["total_energy"]
+        scale = 1000.0 * H0 * H0 * G * H0 / 2  # potential energy of the column above its centre
+        assert np.max(E - E[0]) < 1e-3 * scale, np.max(E - E[0]) / scale
+    last = rd_d.snapshot(rd_d.n_snapshots - 1, ["damage", "velocity", "position"])
+    assert np.all(last["damage"] == 1.0)  # the preset damage is kept by the flaw cap
+    speed = np.sqrt((last["velocity"] ** 2).sum(1)).max()
+    assert speed < 2.0 * np.sqrt(2 * G * H0)  # no explosion: measured max speed 1.7 m/s
+    fd, ff = _fronts(rd_d), _fronts(rd_f)
+    print("damaged fronts", fd.round(4).tolist(), "fluid fronts", ff.round(4).tolist())
+    # the same slump, the damaged column a little ahead: the fluid's linear EOS goes to p < 0 at the free
+    # surface (cohesion), the damaged material cannot (P_hat = (1 - D) p for p < 0). Measured: fronts
+    # +3.4 %, +5.4 %, +7.2 %, +10.7 % at 0.05..0.2 s; highest particle +3 % .. +11.5 %
+    assert np.all(fd[1:, 0] >= ff[1:, 0])
+    np.testing.assert_allclose(fd[:, 0], ff[:, 0], rtol=0.15)
+    np.testing.assert_allclose(fd[:, 1], ff[:, 1], rtol=0.15)
+    # a dam break, not a block: the front has run out well past the half-width 0.05 m (Ritter 2 sqrt(gH) = 1.98 m/s)
+    assert fd[-1, 0] > 0.05 + 0.5 * 2 * np.sqrt(G * H0) * 0.2 * 0.5
+    # the intact solid (same material without fracture) stands: elastic, mu = 3e5 Pa >> rho g H = 981 Pa
+    d = raw("damaged_column_2d")
+    d["materials"]["rubble"]["fracture"] = {"kind": "none"}
+    del d["bodies"][0]["initial_damage"]
+    d["time"]["t_end"] = 0.05
+    res_s, rd_s = run(Scenario.model_validate(d), tmp_path, "solid.h5")
+    xs = rd_s.snapshot(rd_s.n_snapshots - 1, ["position"])["position"]
+    print("intact solid front at 0.05 s", xs[:, 0].max(), "damaged", fd[1, 0])
+    assert xs[:, 0].max() < 0.0475 + 0.002 < fd[1, 0]

@@ -1,0 +1,40 @@
+"""Scene 8: a head-on impact of two identical discs stays mirror-symmetric."""
+
+from __future__ import annotations
+
+import numpy as np
+from stability_helpers import check, hard, run
+
+
+def mirror_pairs(x):
+    """Index of each particle's mirror image about x = 0 (matched on the initial lattice)."""
+    key = {(round(a, 9), round(b, 9)): i for i, (a, b) in enumerate(x)}
+    return np.array([key[(round(-a, 9), round(b, 9))] for a, b in x])
+
+
+def test_head_on_impact_stays_mirror_symmetric(tmp_path):
+    sc = hard("symmetric_discs_2d")
+    result, rd = run(sc, tmp_path)
+    # measured (632 particles): energy 1.4e-6, momentum 7e-17, q_min 0.50, nb 9..23, dt ratio 0.53
+    check(result, rd, energy=1e-4, momentum=1e-12, q_floor=0.3, nb=(5, 40), dt_floor=0.3)
+    x0 = rd.snapshot(0, ["position"])["position"]
+    mir = mirror_pairs(x0)
+    dx = sc.resolution.dx
+    errs = []
+    for k in range(rd.n_snapshots):
+        s = rd.snapshot(k, ["position", "velocity", "pressure"])
+        x, v = s["position"], s["velocity"]
+        ex = np.max(np.abs(x[:, 0] + x[mir, 0])) + np.max(np.abs(x[:, 1] - x[mir, 1]))
+        ev = np.max(np.abs(v[:, 0] + v[mir, 0])) + np.max(np.abs(v[:, 1] - v[mir, 1]))
+        ep = np.max(np.abs(s["pressure"] - s["pressure"][mir])) / max(np.abs(s["pressure"]).max(), 1.0)
+        errs.append((ex / dx, ev / 300.0, ep))
+    errs = np.array(errs)
+    print("symmetry error per snapshot (position/dx, velocity/v0, pressure/p_max)", errs.tolist())
+    # round-off only: measured position 1e-13 dx, velocity 1e-12 v0 after the contact
+    assert errs[:, 0].max() < 1e-8
+    assert errs[:, 1].max() < 1e-8
+    assert errs[:, 2].max() < 1e-8
+    # the discs did collide and bounce: the left disc's x-velocity reversed
+    s = rd.snapshot(rd.n_snapshots - 1, ["velocity", "mass"])
+    left = x0[:, 0] < 0
+    assert np.average(s["velocity"][left, 0], weights=s["mass"][left]) < 100.0
