@@ -77,17 +77,22 @@ def impact(runs: Path, name: str = "basalt_impact"):
         s = r.snapshot(k, ["position", "damage", "material_id"])
         fr = r.fragments(k)
         t = float(r.times()[k])
+        dx = r.scenario["bodies"][0]["dx"] or r.scenario["resolution"]["dx"]
+        y0 = r.snapshot(0, ["position"])["position"][:, 1]
     x = s["position"]
-    dx = np.median(np.diff(np.unique(np.round(x[:, 1], 6))))
-    sl = np.abs(x[:, 1]) < 0.6 * dx
+    sl = (np.abs(y0) < 0.75 * dx) & (s["material_id"] == 0)  # target layers at y = +-dx/2, followed from t = 0
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
     sc = axs[0].scatter(x[sl, 0], x[sl, 2], c=s["damage"][sl], s=6, cmap="inferno", vmin=0, vmax=1)
     axs[0].set_aspect("equal")
-    axs[0].set_title(f"damage in the y = 0 slice, t = {t * 1e6:.0f} us")
+    axs[0].set_title(f"target damage in the y = 0 slice, t = {t * 1e6:.0f} us")
+    c = np.median(x[sl], axis=0)
+    axs[0].set_xlim(c[0] - 0.045, c[0] + 0.045)
+    axs[0].set_ylim(c[2] - 0.045, c[2] + 0.045)
     fig.colorbar(sc, ax=axs[0])
     m = np.sort(np.asarray(fr["masses"]))[::-1]
-    axs[1].loglog(m / m.sum(), np.arange(1, len(m) + 1), "o-", ms=3)
-    axs[1].set_xlabel("fragment mass / total fragment mass")
+    total = m[0] / fr["largest_fraction"]
+    axs[1].loglog(m / total, np.arange(1, len(m) + 1), "o-", ms=3)
+    axs[1].set_xlabel("fragment mass / total mass")
     axs[1].set_ylabel("N(> m)")
     axs[1].set_title(f"{fr['count']} fragments, largest fraction {fr['largest_fraction']:.3f}")
     fig.tight_layout()
