@@ -38,3 +38,26 @@ def test_head_on_impact_stays_mirror_symmetric(tmp_path):
     s = rd.snapshot(rd.n_snapshots - 1, ["velocity", "mass"])
     left = x0[:, 0] < 0
     assert np.average(s["velocity"][left, 0], weights=s["mass"][left]) < 100.0
+
+
+def test_head_on_impact_of_two_spheres_stays_mirror_symmetric_in_3d(tmp_path):
+    sc = hard("symmetric_spheres_3d")
+    result, rd = run(sc, tmp_path)
+    # measured (1104 particles): energy 1.3e-6, q_min 0.30 (at the contact), nb 31..81, dt ratio 0.92
+    check(result, rd, energy=1e-4, momentum=1e-12, q_floor=0.2, nb=(10, 120), dt_floor=0.3)
+    x0 = rd.snapshot(0, ["position"])["position"]
+    key = {tuple(np.round(p, 9)): i for i, p in enumerate(x0)}
+    mir = np.array([key[(round(-a, 9), round(b, 9), round(c, 9))] for a, b, c in x0])
+    dx = sc.resolution.dx
+    worst = 0.0
+    for k in range(rd.n_snapshots):
+        s = rd.snapshot(k, ["position", "velocity"])
+        x, v = s["position"], s["velocity"]
+        ex = np.max(np.abs(x[:, 0] + x[mir, 0])) + np.max(np.abs(x[:, 1:] - x[mir, 1:]))
+        ev = np.max(np.abs(v[:, 0] + v[mir, 0])) + np.max(np.abs(v[:, 1:] - v[mir, 1:]))
+        worst = max(worst, ex / dx, ev / 300.0)
+    print("3D mirror error (max of position/dx, velocity/v0):", worst)
+    assert worst < 1e-8
+    s = rd.snapshot(rd.n_snapshots - 1, ["velocity", "mass"])
+    left = x0[:, 0] < 0
+    assert np.average(s["velocity"][left, 0], weights=s["mass"][left]) < 250.0  # the contact decelerated them
