@@ -27,8 +27,11 @@ browser:
 run: venv frontend
 	$(BIN)/python -m sphapi.launcher
 
+# the solver tests run on both cores (one Numba thread each); the service and browser tests start
+# their own servers and run after them
 test: venv frontend browser
-	$(BIN)/python -m pytest -q
+	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=15 tests/core tests/stability
+	$(BIN)/python -m pytest -q --durations=15 tests/service tests/frontend
 
 test-core: venv
 	$(BIN)/python -m pytest -q tests/core
