@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+import numba
 import numpy as np
 
 from . import __version__
@@ -42,6 +43,18 @@ SERIES = {
     "damaged_fraction": (),
     "wall_seconds": (),
 }
+
+
+#: particles per thread below which another thread costs more in synchronisation than it saves
+PARTICLES_PER_THREAD = 4000
+
+
+def threads_for(n_particles: int) -> int:
+    """Threads for a run: NUMBA_NUM_THREADS at most, one per PARTICLES_PER_THREAD particles at least.
+
+    Each step launches about ten parallel regions; for a 40-particle bar 100,000 steps on two
+    threads took 335 s against 4 s on one (tests/stability/test_long_run.py, loaded machine)."""
+    return max(1, min(numba.config.NUMBA_NUM_THREADS, n_particles // PARTICLES_PER_THREAD))
 
 
 class RunControl:
@@ -118,6 +131,7 @@ class Simulation:
         return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
 
     def advance(self, max_steps: int, t_stop: float) -> tuple[int, int, int]:
+        numba.set_num_threads(threads_for(self.n))
         if len(self.hist) < max_steps:
             self.hist = np.zeros((max_steps, len(HISTORY)))
             self.arrays["hist"] = self.hist
