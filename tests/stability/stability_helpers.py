@@ -15,18 +15,12 @@ import numpy as np
 from sphcore.io import ResultReader
 from sphcore.runner import run_scenario
 from sphcore.schema import Scenario
+from sphcore.schema.scenario import merge_overrides
 
 HARD = Path(__file__).resolve().parents[2] / "examples" / "hard"
 
 
-def merge(base: dict, over: dict) -> dict:
-    """Nested override; a slot whose ``kind`` changes is replaced whole (as tests/core/scenarios.py)."""
-    out = dict(base)
-    for k, v in over.items():
-        old = out.get(k)
-        same_kind = isinstance(old, dict) and isinstance(v, dict) and v.get("kind", old.get("kind")) == old.get("kind")
-        out[k] = merge(old, v) if same_kind else v
-    return out
+merge = merge_overrides  # one definition: the schema's preset/override rule
 
 
 def raw(name: str) -> dict:

@@ -158,13 +158,13 @@ Fracture = Annotated[Union[NoFracture, GradyKipp], Field(discriminator="kind")]
 
 
 # ---------------------------------------------------------------------------------------------
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+def merge_overrides(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     """Deep-merge ``over`` into ``base``; a slot whose ``kind`` changes is replaced whole."""
     out = dict(base)
     for key, value in over.items():
         old = out.get(key)
         if isinstance(value, dict) and isinstance(old, dict) and value.get("kind", old.get("kind")) == old.get("kind"):
-            out[key] = _merge(old, value)
+            out[key] = merge_overrides(old, value)
         else:
             out[key] = value
     return out
@@ -191,7 +191,7 @@ class Material(Strict):
             eos_over = data.get("eos") if isinstance(data.get("eos"), dict) else {}
             if "density" in data and "rho0" in base["eos"] and "rho0" not in eos_over:
                 base["eos"]["rho0"] = data["density"]  # a density override moves the EOS reference state
-            data = _merge(base, data)
+            data = merge_overrides(base, data)
         return data
 
     @model_validator(mode="after")
