@@ -5,7 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 # compiled plans are cached outside the checkout, so a fresh clone on the same machine reuses them
 export NUMBA_CACHE_DIR ?= $(HOME)/.cache/sphlab/numba
-export NUMBA_THREADING_LAYER ?= workqueue
+# (the Celery workers choose their own threading layer in sphapi.launcher; tests and the CLI use Numba's
+# default: workqueue costs ~0.4 ms per parallel region, 4.8 ms against 0.044 ms per step of a 40-particle run)
 
 .PHONY: venv frontend browser run test test-core clean
 
