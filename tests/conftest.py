@@ -126,17 +126,12 @@ class LiveService:
 
 @pytest.fixture(scope="session")
 def live_service():
-    from sphapi.launcher import Stack, _admin_token
+    from sphapi.launcher import Stack
 
     data = Path(tempfile.mkdtemp(prefix="sphlab-test-"))
     stack = Stack(data, extra_env=TEST_ENV)
     try:
-        stack.start_redis()
-        stack.migrate()
-        token = _admin_token(stack)
-        stack.start_worker("w1")
-        stack.start_api()
-        yield LiveService(stack, token)
+        yield LiveService(stack, stack.start())
     finally:
         stack.stop()
         if os.environ.get("SPHLAB_TEST_KEEP"):

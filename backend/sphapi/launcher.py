@@ -259,6 +259,15 @@ class Stack:
 
         upgrade_db(self.settings().db_url)
 
+    def start(self) -> str:
+        """Broker, migrated store, worker ``w1`` and API, in that order; returns the admin token."""
+        self.start_redis()
+        self.migrate()
+        token = _admin_token(self)
+        self.start_worker("w1")
+        self.start_api()
+        return token
+
     def stop(self) -> None:
         for name in list(self.workers):
             self.stop_worker(name)
@@ -305,11 +314,7 @@ def main() -> int:
     signal.signal(signal.SIGINT, _sig)
     signal.signal(signal.SIGTERM, _sig)
     try:
-        stack.start_redis()
-        stack.migrate()
-        token = _admin_token(stack)
-        stack.start_worker("w1")
-        stack.start_api()
+        token = stack.start()
         st = stack.settings()
         print(f"\nsphlab is running at {stack.base_url}/\n"
               f"  admin token: {token}   (also in {stack.data_dir / 'admin.token'})\n"
