@@ -24,7 +24,7 @@ from stability_helpers import hard, measure, raw  # noqa: E402
 
 from sphcore.analytic import sedov_radius  # noqa: E402
 from sphcore.io import ResultReader  # noqa: E402
-from sphcore.runner import run_scenario  # noqa: E402
+from sphcore.runner import run_scenario, setup  # noqa: E402
 from sphcore.schema import Scenario  # noqa: E402
 
 IMG = ROOT / "docs" / "img"
@@ -188,8 +188,58 @@ def symmetry():
     save(fig, "symmetry")
 
 
+def degenerate():
+    """Scene 9: two particles put on the same point separate with finite fields; an unstable step trips a guard
+    whose diagnostic names the particle (the scenes of tests/stability/test_degenerate.py and test_guards.py)."""
+    gas = {"preset": "ideal_gas", "density": 1.0, "eos": {"kind": "ideal_gas", "gamma": 1.4}}
+
+    def box(name, lo, hi, **kw):
+        return {"name": name, "material": "gas", "shape": {"kind": "box", "min": list(lo), "max": list(hi)}, "pressure": 1.0, **kw}
+
+    sim = setup(Scenario.model_validate({"dim": 2, "materials": {"gas": gas}, "bodies": [box("a", (0.0, 0.0), (0.1, 0.1))],
+                                         "resolution": {"dx": 0.01}, "time": {"t_end": 0.01}, "output": {"snapshot_interval": 0.005}}))
+    a = sim.arrays
+    a["x"][1] = a["x"][0]
+    a["v"][1] = [0.5, 0.0]
+    sep, finite = [0.0], [True]
+    for _ in range(60):
+        sim.advance(1, 1.0)
+        sep.append(float(np.linalg.norm(a["x"][1] - a["x"][0])) / 0.01)
+        finite.append(all(np.all(np.isfinite(a[k])) for k in ("x", "v", "rho", "e", "p")))
+    print("degenerate: coincident pair separation after 60 steps", round(sep[-1], 4), "dx; all finite", all(finite))
+
+    sc = Scenario.model_validate({"dim": 2, "materials": {"gas": gas},
+                                  "bodies": [box("left", (-0.22, -0.05), (-0.02, 0.05), velocity=[100.0, 0.0]),
+                                             box("right", (0.02, -0.05), (0.22, 0.05), velocity=[-100.0, 0.0])],
+                                  "resolution": {"dx": 0.01, "h_over_dx": 1.3}, "guards": {"dt_min_fraction": 0.5},
+                                  "integrator": {"dt_max": 3e-5}, "time": {"t_end": 0.002}, "output": {"snapshot_interval": 2e-5}})
+    out = TMP / "collapse.h5"
+    res = run_scenario(sc, out)
+    rd = ResultReader(out)
+    d = res.diagnostic
+    print("degenerate: unstable step ->", res.status, d["quantity"], "particle", d["particles"], "t", d["time"], "dt_min", d["dt_min"])
+    ser = rd.series()
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4), gridspec_kw={"width_ratios": [1, 1, 1.6]})
+    axs[0].plot(sep, "o-", ms=3)
+    axs[0].set_xlabel("step"), axs[0].set_ylabel("|x_1 - x_0| / dx")
+    axs[0].set_title("two particles on one point: they separate, all finite" if all(finite) else "NON-FINITE")
+    ok = ser["dt"] > 0
+    axs[1].semilogy(ser["time"][ok] * 1e3, ser["dt"][ok], ".-", ms=3, label="dt")
+    axs[1].axhline(d["dt_min"], color="r", ls="--", label="trip: dt_min_fraction x dt0")
+    axs[1].set_xlabel("t [ms]"), axs[1].set_ylabel("dt [s]"), axs[1].legend(fontsize=8)
+    axs[1].set_title("blocks meeting at Mach 170: time_step_collapse")
+    snap = rd.snapshot(rd.n_snapshots - 1, ["position", "pressure"])
+    im = scatter(axs[2], snap, snap["pressure"] - 1.0, cmap="magma", s=10)
+    xb = np.asarray(d["values"]["position"])
+    axs[2].scatter([xb[0]], [xb[1]], s=160, facecolors="none", edgecolors="cyan", linewidths=2)
+    fig.colorbar(im, ax=axs[2], label="pressure - 1 Pa")
+    axs[2].set_title(f"t = {rd.times()[-1]*1e3:.2f} ms; trip at {d['time']*1e3:.2f} ms names particle {d['particles'][0]} (circled)")
+    save(fig, "degenerate")
+
+
 SCENES = {"impact": impact, "tension": tension, "damaged": damaged, "shocks": shocks, "expansion": expansion,
-          "contrast": contrast, "long_run": long_run, "symmetry": symmetry}
+          "contrast": contrast, "long_run": long_run, "symmetry": symmetry,
+          "degenerate": degenerate}
 
 if __name__ == "__main__":
     for name in sys.argv[1:] or SCENES:
