@@ -221,3 +221,34 @@ export function tableIndex(v: number, lo: number, hi: number, size: number): num
   const t = (v - lo) / (hi - lo);
   return Math.min(size - 1, Math.max(0, Math.floor(t * size)));
 }
+
+/** The colour of a NaN value (mid grey, opaque). */
+export const NAN_RGBA: [number, number, number, number] = [128, 128, 128, 255];
+
+/**
+ * RGBA bytes per value through a colour table, in one typed-array pass (one 32-bit write per value):
+ * the same bins as `tableIndex` (values outside [lo, hi] get the end colours, NaN gets NAN_RGBA).
+ * `out` is reused when it has the right length.
+ */
+export function mapColours(values: ArrayLike<number>, table: Uint8Array, lo: number, hi: number, out?: Uint8Array): Uint8Array {
+  const n = values.length;
+  const size = table.length >> 2;
+  const rgba = out && out.length === 4 * n && out.byteOffset % 4 === 0 ? out : new Uint8Array(4 * n);
+  if (size === 0) return rgba.fill(0);
+  const aligned = table.byteOffset % 4 === 0 ? table : table.slice();
+  const t32 = new Uint32Array(aligned.buffer, aligned.byteOffset, size);
+  const o32 = new Uint32Array(rgba.buffer, rgba.byteOffset, n);
+  const nan = new Uint32Array(new Uint8Array(NAN_RGBA).buffer)[0];
+  const scale = hi > lo ? size / (hi - lo) : 0;
+  const last = size - 1;
+  for (let i = 0; i < n; i++) {
+    const v = values[i];
+    if (v !== v) {
+      o32[i] = nan;
+      continue;
+    }
+    const t = (v - lo) * scale;
+    o32[i] = t32[t <= 0 ? 0 : t >= size ? last : t | 0]; // t < size here, so t | 0 is floor(t)
+  }
+  return rgba;
+}

@@ -44,12 +44,13 @@ export function statusBadge(status: string) {
   return h(`span.badge.status-${status}`, { 'data-status': status }, status);
 }
 
-/** Fraction done from a progress record: `fraction`, else time / t_end. */
+/** Fraction done from a progress record, in [0, 1]: the worker's `fraction`, else time / t_end (older records). */
 export function progressFraction(p: { fraction?: number | null; time?: number | null; t_end?: number | null } | null | undefined): number {
   if (!p) return 0;
-  if (p.fraction != null && Number.isFinite(p.fraction)) return p.fraction;
-  if (p.time != null && p.t_end) return p.time / p.t_end;
-  return 0;
+  let f = 0;
+  if (p.fraction != null && Number.isFinite(p.fraction)) f = p.fraction;
+  else if (p.time != null && p.t_end) f = p.time / p.t_end;
+  return Number.isFinite(f) ? Math.min(1, Math.max(0, f)) : 0;
 }
 
 export function progressBar(fraction: number | null | undefined, status: string) {

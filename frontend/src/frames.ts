@@ -2,19 +2,27 @@
 import { api } from './api';
 import { decodeSnapshot, DecodedField, SnapshotHeader } from './snapshot';
 
+export interface FetchTiming {
+  /** request sent → body received [ms] */
+  networkMs: number;
+  /** header parse and array views [ms] */
+  decodeMs: number;
+  bytes: number;
+}
+
 export interface Frame {
   index: number;
   header: SnapshotHeader;
   fields: Record<string, DecodedField>;
   bytes: number;
+  /** timing of the latest fetch of this frame */
+  fetch?: FetchTiming;
 }
 
 export class FrameStore {
   private cache = new Map<string, Frame>();
   private inflight = new Map<string, Promise<Frame>>();
   private bytes = 0;
-  /** time of the last network fetch + decode [ms] */
-  lastFetchMs = 0;
 
   constructor(private jobId: string, private budgetBytes = 400e6) {}
 
@@ -43,9 +51,11 @@ export class FrameStore {
       p = (async () => {
         const t0 = performance.now();
         const buf = await api.snapshot(this.jobId, index, missing, maxParticles);
+        const t1 = performance.now();
         const s = decodeSnapshot(buf);
-        this.lastFetchMs = performance.now() - t0;
-        const cur = this.cache.get(key) ?? { index, header: s.header, fields: {}, bytes: 0 };
+        const timing = { networkMs: t1 - t0, decodeMs: performance.now() - t1, bytes: buf.byteLength };
+        const cur: Frame = this.cache.get(key) ?? { index, header: s.header, fields: {}, bytes: 0 };
+        cur.fetch = timing;
         for (const [name, f] of Object.entries(s.fields)) {
           cur.fields[name] = f;
           cur.bytes += f.values.byteLength;

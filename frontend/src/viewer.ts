@@ -1,12 +1,13 @@
 /**
- * The 3D particle viewer (vtk.js): points coloured through a 256-entry vtkLookupTable
- * (a ColorTransferFunction takes seconds per recolour at 1e6 points: frontend.md).
+ * The 3D particle viewer (vtk.js): points coloured through a 256-entry colour table. The RGBA bytes
+ * are computed here in one typed-array pass (`mapColours`) and handed to vtk.js as direct colours:
+ * a ColorTransferFunction takes seconds per recolour at 1e6 points, vtkLookupTable's own mapping
+ * ~35 ms at 1e5, this pass under 1 ms at 1e5 and ~6 ms at 1e6 (frontend.md).
  */
 import '@kitware/vtk.js/Rendering/Profiles/Geometry';
 
 import vtkCellArray from '@kitware/vtk.js/Common/Core/CellArray';
 import vtkDataArray from '@kitware/vtk.js/Common/Core/DataArray';
-import vtkLookupTable from '@kitware/vtk.js/Common/Core/LookupTable';
 import vtkPoints from '@kitware/vtk.js/Common/Core/Points';
 import vtkPlane from '@kitware/vtk.js/Common/DataModel/Plane';
 import vtkPolyData from '@kitware/vtk.js/Common/DataModel/PolyData';
@@ -21,10 +22,11 @@ import vtkColorTransferFunction from '@kitware/vtk.js/Rendering/Core/ColorTransf
 import vtkColorMaps from '@kitware/vtk.js/Rendering/Core/ColorTransferFunction/ColorMaps';
 import { ColorSpace } from '@kitware/vtk.js/Rendering/Core/ColorTransferFunction/Constants';
 import vtkMapper from '@kitware/vtk.js/Rendering/Core/Mapper';
+import vtkRenderer from '@kitware/vtk.js/Rendering/Core/Renderer';
 import { ColorMode, ScalarMode } from '@kitware/vtk.js/Rendering/Core/Mapper/Constants';
 import vtkGenericRenderWindow from '@kitware/vtk.js/Rendering/Misc/GenericRenderWindow';
 
-import { categoricalTable, formatValue, niceTicks, rgbPointsToTable } from './colors';
+import { categoricalTable, formatValue, mapColours, niceTicks, rgbPointsToTable } from './colors';
 import { bounds3 } from './snapshot';
 
 export const PRESETS = [
@@ -58,6 +60,12 @@ export function presetTable(name: string): Uint8Array {
   return rgbPointsToTable(norm, 256);
 }
 
+export interface RenderTiming {
+  cpuMs: number;
+  gpuMs: number;
+  totalMs: number;
+}
+
 export type CameraPreset = '+x' | '-x' | '+y' | '-y' | '+z' | '-z' | 'iso';
 
 export interface ClipState {
@@ -74,10 +82,15 @@ export class ParticleViewer {
   private polydata = vtkPolyData.newInstance();
   private mapper = vtkMapper.newInstance();
   private actor = vtkActor.newInstance();
-  private lut = vtkLookupTable.newInstance();
+  /** the scalar per particle and its RGBA bytes through `table` over `range` */
+  private values: Float32Array = new Float32Array(0);
+  private rgba = vtkDataArray.newInstance({ name: 'rgba', values: new Uint8Array(0), numberOfComponents: 4 });
+  private coloursStale = true;
   private hlData = vtkPolyData.newInstance();
   private hlMapper = vtkMapper.newInstance();
   private hlActor = vtkActor.newInstance();
+  /** the highlights are drawn on a layer above the particles (same camera), so no particle hides them */
+  private hlRenderer = vtkRenderer.newInstance();
   private plane = vtkPlane.newInstance();
   private orientation: ReturnType<typeof vtkOrientationMarkerWidget.newInstance> | null = null;
   private nPoints = -1;
@@ -90,17 +103,17 @@ export class ParticleViewer {
   bounds = [0, 1, 0, 1, 0, 1];
   clip: ClipState = { axis: 'off', fraction: 0.5, flip: false };
 
-  constructor(public container: HTMLElement) {
+  constructor(public container: HTMLElement, dim = 3) {
+    this.dim = dim;
     this.grw.setContainer(container);
     this.grw.resize();
     this.polydata.setPoints(vtkPoints.newInstance({ values: new Float32Array(0), numberOfComponents: 3 } as never));
     this.mapper.setInputData(this.polydata);
+    this.polydata.getPointData().setScalars(this.rgba);
     this.mapper.set({
-      lookupTable: this.lut,
-      useLookupTableScalarRange: true,
       scalarVisibility: true,
-      colorByArrayName: 'value',
-      colorMode: ColorMode.MAP_SCALARS,
+      colorByArrayName: 'rgba',
+      colorMode: ColorMode.DIRECT_SCALARS,
       scalarMode: ScalarMode.USE_POINT_FIELD_DATA,
     });
     this.actor.setMapper(this.mapper);
@@ -111,54 +124,64 @@ export class ParticleViewer {
     this.hlMapper.setScalarVisibility(false);
     this.hlActor.setMapper(this.hlMapper);
     this.hlActor.getProperty().setColor(1, 0, 1);
-    this.hlActor.getProperty().setPointSize(7);
+    this.hlActor.getProperty().setPointSize(8);
     this.hlActor.setVisibility(false);
-    this.renderer.addActor(this.hlActor);
+    this.renderWindow.setNumberOfLayers(2);
+    this.hlRenderer.setLayer(1);
+    this.hlRenderer.setInteractive(false);
+    this.hlRenderer.setActiveCamera(this.renderer.getActiveCamera());
+    this.hlRenderer.addActor(this.hlActor);
+    this.renderWindow.addRenderer(this.hlRenderer);
 
-    this.applyTable();
+    this.setInteraction(dim);
     this.resizeObserver = new ResizeObserver(() => {
       this.grw.resize();
-      this.render();
+      if (this.nPoints > 0) this.render(); // before the first data there is nothing to draw
     });
     this.resizeObserver.observe(container);
   }
 
-  private applyTable() {
-    const t = this.table;
-    const rows: number[][] = [];
-    for (let i = 0; i < t.length; i += 4) rows.push([t[i], t[i + 1], t[i + 2], t[i + 3]]);
-    this.lut.setTable(rows as never);
-    this.lut.setRange(this.range[0], this.range[1]);
-    this.lut.setMappingRange?.(this.range[0], this.range[1]);
+  /** Mark the colours stale: `render()` recomputes them once, whatever changed in between. */
+  private recolour() {
+    this.coloursStale = true;
+  }
+
+  /** Recompute the RGBA bytes from the values, the table and the range (reusing the byte array). */
+  private updateColours() {
+    this.coloursStale = false;
+    const old = this.rgba.getData() as Uint8Array;
+    const bytes = mapColours(this.values, this.table, this.range[0], this.range[1], old);
+    if (bytes !== old) this.rgba.setData(bytes, 4);
+    this.rgba.modified();
+    this.polydata.modified();
   }
 
   setPreset(name: string) {
     this.categorical = false;
     this.table = presetTable(name);
-    this.applyTable();
+    this.recolour();
   }
 
   setCategorical(range: [number, number]) {
     this.categorical = true;
     this.range = range;
     this.table = categoricalTable(range[0], range[1]);
-    this.applyTable();
+    this.recolour();
   }
 
   setRange(lo: number, hi: number) {
+    if (lo === this.range[0] && hi === this.range[1]) return;
     this.range = [lo, hi];
-    this.lut.setRange(lo, hi);
-    this.lut.setMappingRange?.(lo, hi);
-    this.lut.modified();
-    this.mapper.modified();
+    this.recolour();
   }
 
   setPointSize(px: number) {
     this.actor.getProperty().setPointSize(px);
+    this.hlActor.getProperty().setPointSize(Math.max(8, 2 * px + 2));
   }
 
-  /** Set the particles: 3D points (padded) and one scalar per particle. */
-  setData(points3: Float32Array, scalars: Float32Array, dim: number) {
+  /** Set the particles: 3D points (padded), one scalar per particle and its colour range. */
+  setData(points3: Float32Array, scalars: Float32Array, dim: number, range: [number, number] = this.range) {
     const n = points3.length / 3;
     this.dim = dim;
     this.polydata.getPoints().setData(points3, 3);
@@ -171,6 +194,7 @@ export class ParticleViewer {
       this.polydata.setVerts(vtkCellArray.newInstance({ values: cells }));
       this.nPoints = n;
     }
+    this.range = [range[0], range[1]];
     this.setScalars(scalars);
     this.polydata.getPoints().modified();
     this.polydata.modified();
@@ -178,16 +202,30 @@ export class ParticleViewer {
     this.updateClip();
     if (this.firstData) {
       this.firstData = false;
-      this.setInteraction(dim);
-      this.cameraPreset(dim === 3 ? 'iso' : '+z');
+      this.cameraPreset(dim === 3 ? 'iso' : '+z', false);
     }
   }
 
   setScalars(values: Float32Array) {
-    const arr = vtkDataArray.newInstance({ name: 'value', values, numberOfComponents: 1 });
-    this.polydata.getPointData().removeArray('value');
-    this.polydata.getPointData().setScalars(arr);
-    this.polydata.modified();
+    this.values = values;
+    this.recolour();
+  }
+
+  /**
+   * Draw a one-point cloud (and one highlighted point, if there will be highlights) once, so that the
+   * shaders are compiled while the first snapshot is still downloading: software WebGL takes a good
+   * part of the first frame for that.
+   */
+  warmUp(highlight = false): RenderTiming {
+    const one = new Float32Array([0, 0, 0]);
+    this.polydata.getPoints().setData(one, 3);
+    this.polydata.setVerts(vtkCellArray.newInstance({ values: new Uint32Array([1, 0]) }));
+    this.setScalars(new Float32Array([0.5]));
+    if (highlight) this.setHighlight(one);
+    const timing = this.renderSync();
+    this.hlActor.setVisibility(false);
+    this.nPoints = 1;
+    return timing;
   }
 
   /** Highlight particles (e.g. the ones a diagnostic names) as large magenta points. */
@@ -213,8 +251,9 @@ export class ParticleViewer {
     if (dim === 3) {
       interactor.setInteractorStyle(vtkInteractorStyleTrackballCamera.newInstance());
       const axes = vtkAxesActor.newInstance();
+      // enabled by showOrientationMarker() after the first picture: its lit shaders cost ~0.2 s of
+      // software-WebGL compile time, which would otherwise delay that picture
       this.orientation = vtkOrientationMarkerWidget.newInstance({ actor: axes, interactor });
-      this.orientation.setEnabled(true);
       this.orientation.setViewportCorner(vtkOrientationMarkerWidget.Corners.BOTTOM_LEFT);
       this.orientation.setViewportSize(0.12);
       this.orientation.setMinPixelSize(60);
@@ -229,7 +268,22 @@ export class ParticleViewer {
     }
   }
 
-  cameraPreset(p: CameraPreset) {
+  /** Show the x-y-z axes in the corner (3D runs; a no-op once shown or in 2D). */
+  showOrientationMarker() {
+    if (!this.orientation || this.orientation.getEnabled()) return;
+    this.orientation.setEnabled(true);
+    this.render();
+  }
+
+  /** Where a world point is drawn: CSS pixels from the top left of the container (for tests). */
+  toScreen(x: number, y: number, z: number): [number, number] {
+    const w = this.container.clientWidth;
+    const hgt = this.container.clientHeight;
+    const [nx, ny] = this.renderer.worldToNormalizedDisplay(x, y, z, w / hgt) as number[];
+    return [nx * w, (1 - ny) * hgt];
+  }
+
+  cameraPreset(p: CameraPreset, render = true) {
     const cam = this.renderer.getActiveCamera();
     const b = this.bounds;
     const c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2];
@@ -247,10 +301,10 @@ export class ParticleViewer {
     cam.setPosition(c[0] + d[0], c[1] + d[1], c[2] + d[2]);
     cam.setViewUp(up[0], up[1], up[2]);
     cam.setParallelProjection(this.dim < 3);
-    this.resetCamera();
+    this.resetCamera(render);
   }
 
-  resetCamera() {
+  resetCamera(render = true) {
     const b = this.bounds.slice();
     // a flat cloud (all z equal) has zero depth: give resetCamera a small box (vtk-js#2926)
     const span = Math.max(b[1] - b[0], b[3] - b[2], b[5] - b[4], 1e-12);
@@ -262,7 +316,7 @@ export class ParticleViewer {
     }
     this.renderer.resetCamera(b as never);
     this.renderer.resetCameraClippingRange(b as never);
-    this.render();
+    if (render) this.render();
   }
 
   setClip(clip: ClipState) {
@@ -287,16 +341,22 @@ export class ParticleViewer {
   }
 
   render() {
+    if (this.coloursStale) this.updateColours();
     this.renderWindow.render();
   }
 
-  /** Render and wait for the GPU (a 1-pixel readPixels), for honest timings. */
-  renderSync(): number {
+  /**
+   * Render and wait for the GPU (a 1-pixel readPixels), for honest timings: `cpuMs` is vtk.js's part
+   * (colours, vertex buffers, draw calls), `gpuMs` the wait for the (software) GPU to finish.
+   */
+  renderSync(): RenderTiming {
     const t0 = performance.now();
     this.render();
+    const t1 = performance.now();
     const gl = (this.grw.getApiSpecificRenderWindow() as unknown as { getContext(): WebGL2RenderingContext }).getContext();
     if (gl) gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
-    return performance.now() - t0;
+    const t2 = performance.now();
+    return { cpuMs: t1 - t0, gpuMs: t2 - t1, totalMs: t2 - t0 };
   }
 
   /** A PNG of the view with the colour bar, field name and time drawn in. */

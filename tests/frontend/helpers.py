@@ -28,6 +28,33 @@ MINI_IMPACT_3D = {
     "output": {"snapshot_interval": 1.0e-5},
 }
 
+_GAS = {"preset": "ideal_gas", "density": 1.0, "eos": {"kind": "ideal_gas", "gamma": 1.4}}
+
+
+def _gas_block(name: str, lo, hi, vx: float) -> dict:
+    return {"name": name, "material": "gas", "shape": {"kind": "box", "min": list(lo), "max": list(hi)},
+            "pressure": 1.0, "velocity": [vx, 0.0]}
+
+
+def gas_collision_2d(speed: float, **over) -> dict:
+    """Two 2D ideal-gas blocks 0.04 m apart closing at 2 * speed (the plan of tests/stability/test_guards.py)."""
+    sc = {"name": "gas_collision_2d", "dim": 2, "materials": {"gas": _GAS},
+          "bodies": [_gas_block("left", (-0.22, -0.05), (-0.02, 0.05), speed),
+                     _gas_block("right", (0.02, -0.05), (0.22, 0.05), -speed)],
+          "resolution": {"dx": 0.01, "h_over_dx": 1.3}, "time": {"t_end": 0.05}, "output": {"snapshot_interval": 0.01}}
+    sc.update(over)
+    return sc
+
+
+#: ~1600 particles, 21 snapshots, ~10 000 steps (dt capped): 5-20 s of stepping on 2 shared cores
+LIVE_2D = gas_collision_2d(1.0, name="live_collision_2d", resolution={"dx": 0.005, "h_over_dx": 1.3},
+                           integrator={"dt_max": 2e-5}, time={"t_end": 0.2}, output={"snapshot_interval": 0.01})
+
+#: trips the time-step-collapse guard at step ~5 (Mach 170 collision, dt_min_fraction 0.5): the run fails with a
+#: diagnostic naming the limiting particle, after two snapshots (t = 0 and 1e-4 s)
+GUARD_TRIP_2D = gas_collision_2d(100.0, name="dt_collapse_2d", guards={"dt_min_fraction": 0.5}, integrator={"dt_max": 3e-5},
+                                 time={"t_end": 0.002}, output={"snapshot_interval": 1e-4})
+
 
 def example(name: str) -> dict:
     return json.loads((EXAMPLES / f"{name}.json").read_text())
@@ -90,6 +117,12 @@ def non_background_fraction(img, bg=None) -> float:
         vals, counts = np.unique(flat, axis=0, return_counts=True)
         bg = vals[counts.argmax()]
     return float((np.abs(img - np.asarray(bg)).sum(axis=2) > 12).mean())
+
+
+def magenta_mask(img):
+    """Pixels of the highlight colour (1, 0, 1): no colour-map preset the viewer offers comes near it."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 200) & (b > 200) & (g < 90)
 
 
 def changed_fraction(a, b) -> float:

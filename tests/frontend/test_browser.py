@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from .helpers import (
-    changed_fraction, encode_snapshot, example, non_background_fraction, pixels, renders, scene, submit_via_api,
-    wait_renders,
+    GUARD_TRIP_2D, LIVE_2D, changed_fraction, encode_snapshot, example, magenta_mask, non_background_fraction, pixels,
+    renders, scene, submit_via_api, wait_renders,
 )
 
 pytestmark = pytest.mark.browser
@@ -143,6 +143,127 @@ def test_viewer_shows_particles_and_reacts_to_field_time_and_clipping(page, live
     page.shot("job_3d", full_page=True)
 
 
+def _viewer_state(page) -> dict:
+    return page.page.evaluate("""() => ({
+        frame: Number(document.querySelector('#viewer').dataset.frame ?? -1),
+        last: Number(document.querySelector('#time-slider').max),
+        // "snapshot 3/12 · t = 0.02 s · step 1000": the shown snapshot's time and step, without the count
+        label: document.querySelector('#time-label').textContent.split(' · ').slice(1).join(' · '),
+        status: document.querySelector('.job-head .badge')?.dataset.status,
+        follow: document.querySelector('#follow-live').checked,
+    })""")
+
+
+def test_follow_live_shows_new_snapshots_while_the_job_runs(page, live_service):
+    """A running job's snapshots arrive over its event stream; with follow live the view moves to each one
+    by itself (frame index, time label and picture change while the job still runs), without it the view stays."""
+    page.login(live_service.admin_token)
+    job = submit_via_api(live_service, LIVE_2D, name="live follow", tags=["browser-test", "live"])
+    live_service.wait_status(job["id"], {"running"}, timeout=300)  # a cold worker compiles the plan first
+    page.goto(f"#/job/{job['id']}")
+    page.page.wait_for_selector("#viewer[data-ready='1']", timeout=120_000)
+    st = _viewer_state(page)
+    assert st["status"] == "running", f"the job finished before the test could watch it: {st}"
+    assert st["follow"], "follow live is on by default for a running job"
+    assert not page.page.is_visible("#highlight-row")  # no diagnostic, nothing to highlight
+
+    # follow live off: new snapshots only extend the slider
+    page.page.uncheck("#follow-live")
+    page.page.wait_for_timeout(300)
+    held = _viewer_state(page)
+    page.page.wait_for_function(f"Number(document.querySelector('#time-slider').max) >= {held['last'] + 2}", timeout=60_000)
+    st = _viewer_state(page)
+    assert st["frame"] == held["frame"] and st["label"] == held["label"], (held, st)
+    img_held = pixels(page.shot("live_follow_off", "#viewer"))
+
+    # follow live on: the view jumps to the newest snapshot, then advances by itself
+    page.page.check("#follow-live")
+    page.page.wait_for_function(f"Number(document.querySelector('#viewer').dataset.frame) > {held['frame']}", timeout=30_000)
+    seen, shots = [], []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 90:
+        st = _viewer_state(page)
+        if st["status"] != "running":
+            break
+        if not seen or st["frame"] != seen[-1]["frame"]:
+            seen.append(st)
+            shots.append(pixels(page.page.locator("#viewer").screenshot()))
+            if len(seen) == 3:
+                page.shot("job_2d_live", full_page=True)
+        page.page.wait_for_timeout(150)
+    assert len(seen) >= 3, f"the view followed only {[s['frame'] for s in seen]} before the job ended"
+    frames = [s["frame"] for s in seen]
+    assert frames == sorted(frames) and frames[0] > held["frame"], frames
+    assert len({s["label"] for s in seen}) == len(seen), [s["label"] for s in seen]
+    assert all(s["status"] == "running" and s["follow"] for s in seen), seen
+    assert changed_fraction(scene(img_held), scene(shots[-1])) > 0.002, "the followed snapshots look the same"
+    assert changed_fraction(scene(shots[0]), scene(shots[-1])) > 0.002, "the picture did not change while following"
+
+    # the job ends done; the view is on its last snapshot
+    page.page.wait_for_selector(".job-head .badge[data-status=succeeded]", timeout=120_000)
+    page.page.wait_for_selector("#job-progress .progress[data-fraction='1.000']")
+    done = live_service.wait_status(job["id"], {"succeeded"})
+    page.page.wait_for_function(f"document.querySelector('#viewer').dataset.frame === '{done['n_snapshots'] - 1}'", timeout=30_000)
+    assert _viewer_state(page)["last"] == done["n_snapshots"] - 1
+    page.shot("live_follow_done", "#viewer")
+
+
+def test_a_tripped_guard_fails_the_job_and_the_viewer_highlights_the_particle(page, live_service):
+    """A run whose time step collapses ends failed; the API names the particle, the quantity and the time;
+    the job view shows that text, opens at the snapshot before the trip and draws the particle in magenta."""
+    from sphapi.snapshots import decode
+
+    job = submit_via_api(live_service, GUARD_TRIP_2D, name="guard trip", tags=["browser-test", "diagnostic"])
+    j = live_service.wait_status(job["id"], {"failed", "succeeded"}, timeout=300)
+    assert j["status"] == "failed", j
+    d = j["diagnostic"]
+    assert d["quantity"] == "time_step_collapse" and len(d["particles"]) == 1 and d["time"] > 0, d
+    pid = d["particles"][0]
+    with live_service.client(live_service.admin_token) as c:
+        snaps = c.get(f"/api/v1/jobs/{job['id']}/snapshots").json()
+        k = min(range(len(snaps)), key=lambda i: abs(snaps[i]["time"] - d["time"]))
+        r = c.get(f"/api/v1/jobs/{job['id']}/snapshots/{k}", params={"fields": "position"})
+        _, arrays = decode(r.content)
+    x, y = (float(v) for v in arrays["position"][pid])
+
+    page.login(live_service.admin_token)
+    page.goto(f"#/job/{job['id']}")
+    page.page.wait_for_selector("#viewer[data-ready='1'][data-highlighted='1']", timeout=60_000)
+    page.page.wait_for_timeout(300)
+    assert page.page.get_attribute("#viewer", "data-frame") == str(k)
+    assert page.page.query_selector(".job-head .badge[data-status=failed]")
+    text = page.page.inner_text("#diagnostic")
+    assert "the run failed" in text.lower() and "quantity: time_step_collapse" in text, text
+    assert f"particles: {pid}" in text and f"tripped at particle {pid}" in text, text
+    assert f"step {d['step']}" in text and "t = " in text, text
+    page.shot("diagnostic_panel", "#diagnostic")
+    assert page.page.is_checked("#highlight") and page.page.is_visible("#highlight-row")
+
+    img_on = pixels(page.shot("diagnostic_highlight_on", "#viewer"))
+    mask = magenta_mask(img_on)
+    assert 20 < mask.sum() < 0.002 * mask.size, f"{mask.sum()} magenta pixels"
+    # the magenta blob sits where the viewer draws the named particle
+    sx, sy = page.page.evaluate(f"window.__sphlab.viewer.toScreen({x}, {y}, 0)")
+    ys, xs = np.nonzero(mask)
+    assert abs(xs.mean() - sx) < 4 and abs(ys.mean() - sy) < 4, ((xs.mean(), ys.mean()), (sx, sy))
+
+    # the checkbox turns the highlight off (and on again): only the pixels around the particle change
+    n = renders(page)
+    page.page.uncheck("#highlight")
+    n = wait_renders(page, n)
+    img_off = pixels(page.shot("diagnostic_highlight_off", "#viewer"))
+    assert magenta_mask(img_off).sum() == 0
+    changed = np.abs(img_on - img_off).sum(axis=2) > 30
+    changed[:40], changed[:, -230:] = False, False  # the info bar's load time and the colour bar (see helpers.scene)
+    assert changed.sum() >= mask.sum() * 0.9
+    cy, cx = np.nonzero(changed)
+    assert np.hypot(cx - sx, cy - sy).max() < 12, "switching the highlight changed pixels away from the particle"
+    page.page.check("#highlight")
+    wait_renders(page, n)
+    assert magenta_mask(pixels(page.page.locator("#viewer").screenshot())).sum() == mask.sum()
+    page.shot("job_diagnostic", full_page=True)
+
+
 def test_validation_error_appears_next_to_the_field(page, live_service):
     page.login(live_service.admin_token)
     page.goto("#/new?example=sod_shock_tube")
@@ -266,10 +387,11 @@ def test_large_snapshots_load_fast_and_refine(page, live_service, mini_3d_job):
     total = [round(t["totalMs"]) for t in times]
     with (page.artifacts / "timings.txt").open("a") as f:
         f.write(f"{time.strftime('%F %T')} load average {os.getloadavg()[0]:.1f}\n")
-        f.write(f"  1e5 particles, fetch + decode + build + first synced render [ms]: {total}; "
-                f"fetch {[round(t['fetchMs']) for t in times]}, render {[round(t['renderMs']) for t in times]}\n")
-    # software WebGL on 2 shared cores: the bound is loose so a busy machine does not fail the suite
-    assert min(total) < 3000, times
+        f.write(f"  1e5 particles, snapshot request → picture (fetch + decode + build + first synced render) [ms]: {total}; "
+                + "; ".join(f"{k} {[round(t[k]) for t in times]}" for k in
+                            ("networkMs", "viewerWaitMs", "buildMs", "renderCpuMs", "renderGpuMs", "sinceOpenMs")) + "\n")
+    # quiet, this is ~0.3 s (docs/frontend.md); the bound leaves room for a loaded 2-core CI machine
+    assert sorted(total)[1] < 1000, times
 
     # 1e6: the job says 1e6 particles; the viewer asks for 1e5 first, then the full set
     page.page.unroute(re.compile(r".*/api/v1/jobs/[^/]+/snapshots/\d+\?.*"))

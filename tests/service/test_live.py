@@ -108,6 +108,45 @@ def test_submit_example_progress_over_sse_and_snapshot_matches_hdf5(live_service
     np.testing.assert_array_equal(a2["position"], ref["position"][:: h2["stride"]].astype("<f4"))
 
 
+def test_progress_fraction_is_monotone_and_reaches_one(live_service):
+    """Every progress record (SSE events and the job record) carries fraction = time / t_end in [0, 1]:
+    non-decreasing while the job runs, exactly 1.0 once it has succeeded."""
+    tok = live_service.user_token("alice")
+    with live_service.client(tok) as c:
+        # a few seconds of stepping: several throttled progress events, not just the first and the last
+        job = submit(c, sod(dx=0.001, t_end=0.4, interval=0.02), name="progress-fraction")
+        events = read_events(c, f"{API}/jobs/{job['id']}/events", timeout=120)
+        j = c.get(f"{API}/jobs/{job['id']}").json()
+    assert events[-1]["data"]["status"] == "succeeded", events[-1]
+    prog = [e["data"] for e in events if e["event"] == "progress"]
+    assert len(prog) >= 3, [e["event"] for e in events]
+    fr = [p["fraction"] for p in prog]
+    assert all(isinstance(f, float) and 0.0 <= f <= 1.0 for f in fr), fr
+    assert fr == sorted(fr), f"fraction went backwards: {fr}"
+    assert any(0.0 < f < 1.0 for f in fr), f"no intermediate progress: {fr}"
+    for p in prog:
+        assert p["fraction"] == pytest.approx(min(p["time"] / p["t_end"], 1.0), abs=1e-9), p
+    assert fr[-1] == 1.0, fr
+    # the last progress event comes before the end of the stream
+    kinds = [e["event"] for e in events]
+    assert kinds.index("done") > max(i for i, k in enumerate(kinds) if k == "progress")
+    assert j["progress"]["fraction"] == 1.0 and j["progress"]["time"] == pytest.approx(0.4), j["progress"]
+    # the job list shows the same record
+    with live_service.client(tok) as c:
+        items = c.get(f"{API}/jobs", params={"q": "progress-fraction"}).json()["items"]
+    row = next(x for x in items if x["id"] == job["id"])
+    assert row["progress"]["fraction"] == 1.0
+
+
+def test_failed_job_progress_fraction_stops_short(live_service):
+    with live_service.client(live_service.user_token("alice")) as c:
+        job = submit(c, failing(), name="fails-early")
+    j = live_service.wait_status(job["id"], {"failed", "succeeded"}, timeout=60)
+    assert j["status"] == "failed"
+    p = j["progress"]
+    assert 0.0 <= p["fraction"] < 1.0 and p["fraction"] == pytest.approx(p["time"] / p["t_end"]), p
+
+
 def test_failing_scenario_ends_failed_with_its_message(live_service):
     with live_service.client(live_service.user_token("alice")) as c:
         job = submit(c, failing(), name="will-fail")

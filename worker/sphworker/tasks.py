@@ -7,6 +7,7 @@ the worker's main process before fork (see stack.md §3d).
 from __future__ import annotations
 
 import logging
+import math
 import os
 import socket
 import threading
@@ -80,6 +81,8 @@ class _Control:
     def on_progress(self, info: dict) -> None:
         p = plain({k: info.get(k) for k in ("step", "time", "t_end", "dt", "wall_seconds", "eta_seconds",
                                              "energy_error", "n_particles")})
+        # never backwards, also when a resumed attempt restarts from an earlier snapshot
+        p["fraction"] = max(progress_fraction(p.get("time"), p.get("t_end")), (self.progress or {}).get("fraction") or 0.0)
         self.progress = p
         now = time.monotonic()
         if now - self.last_write >= self.s.progress_interval:
@@ -94,6 +97,23 @@ class _Control:
 
     def should_stop(self) -> bool:
         return self.stop or self.lost
+
+
+def progress_fraction(time_: float | None, t_end: float | None) -> float:
+    """Simulated time / end time, clamped to [0, 1] (0 when either is unknown)."""
+    if time_ is None or not t_end or not math.isfinite(time_) or not math.isfinite(t_end) or t_end <= 0:
+        return 0.0
+    return min(max(time_ / t_end, 0.0), 1.0)
+
+
+def final_progress(last: dict | None, status: str, steps: int, time_: float, t_end: float | None) -> dict:
+    """The progress record of a finished run: its last step and time; fraction 1 when it succeeded."""
+    p = dict(last or {}, step=steps, time=time_)
+    if t_end is not None:
+        p["t_end"] = t_end
+    p["fraction"] = 1.0 if status == "succeeded" else max(progress_fraction(time_, p.get("t_end")), p.get("fraction") or 0.0)
+    p["eta_seconds"] = 0.0 if status == "succeeded" else None
+    return plain(p)
 
 
 def _heartbeat_loop(ctl: _Control, done: threading.Event, interval: float):
@@ -138,6 +158,8 @@ def _run_claimed(job_id, attempt, owner, settings, Session, pub) -> dict:
         with Session() as s:
             job = s.get(Job, job_id)
             scenario = Scenario.model_validate(job.scenario)
+            if attempt > 1 and job.progress:  # a resumed run's progress continues from where the lost one got
+                ctl.progress = dict(job.progress)
         resume = _resume_source(results, job_id, attempt) if attempt > 1 else None
         t0 = time.monotonic()
         res = run_scenario(scenario, out, control=ctl, resume_from=resume,
@@ -159,7 +181,7 @@ def _run_claimed(job_id, attempt, owner, settings, Session, pub) -> dict:
             result_path=str(out.relative_to(results)),
             resumed_from=str(Path(res.resumed_from).resolve().relative_to(results)) if res.resumed_from else
             (str(resume.relative_to(results)) if resume else None),
-            progress=plain(dict(ctl.progress or {}, step=res.steps, time=res.time)),
+            progress=final_progress(ctl.progress, status, res.steps, res.time, scenario.time.t_end),
         )
         if status == "cancelled":
             values["error"] = values["error"] or "cancelled by request"
@@ -176,6 +198,8 @@ def _run_claimed(job_id, attempt, owner, settings, Session, pub) -> dict:
     with ctl.lock, Session() as s:
         ok = finish(s, job_id, owner, **values)
     if ok:
+        if values.get("progress"):  # the last throttled progress event may be older than the end of the run
+            pub.publish(job_id, "progress", values["progress"])
         pub.publish(job_id, "status", {"status": values["status"]})
         pub.publish(job_id, "done", {"status": values["status"], "error": values.get("error")})
         _after_study_run(job_id, settings, Session)

@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import {
   availableFields, categoricalTable, computeRange, fieldInfo, formatDuration, formatValue, niceTicks, parseRange,
-  rgbPointsToTable, tableIndex, unionRange, widenDegenerate,
+  mapColours, NAN_RGBA, rgbPointsToTable, tableIndex, unionRange, widenDegenerate,
 } from '../colors';
 
 describe('colour ranges', () => {
@@ -78,6 +78,31 @@ describe('colour tables', () => {
     expect(tableIndex(-1, 0, 1, 256)).toBe(0);
     expect(tableIndex(0.5, 0, 1, 256)).toBe(128);
     expect(tableIndex(2, 0, 1, 256)).toBe(255);
+  });
+  it('maps values to RGBA bytes in one pass, with the same bins as tableIndex', () => {
+    const table = rgbPointsToTable([0, 0, 0, 1, 1, 1, 1, 0], 256);
+    const values = new Float32Array([-5, 0, 0.25, 0.5, 0.999, 1, 7, NaN, Infinity, -Infinity]);
+    const rgba = mapColours(values, table, 0, 1);
+    expect(rgba.length).toBe(4 * values.length);
+    values.forEach((v, i) => {
+      const got = Array.from(rgba.slice(4 * i, 4 * i + 4));
+      if (Number.isNaN(v)) expect(got).toEqual(NAN_RGBA);
+      else {
+        const k = tableIndex(v, 0, 1, 256);
+        expect(got).toEqual(Array.from(table.slice(4 * k, 4 * k + 4)));
+      }
+    });
+    // the ends clamp: below the range the first colour, above it the last
+    expect(Array.from(rgba.slice(0, 3))).toEqual([0, 0, 255]);
+    expect(Array.from(rgba.slice(24, 27))).toEqual([255, 255, 0]);
+  });
+  it('reuses the output array when it fits, and maps a degenerate range to the first colour', () => {
+    const table = categoricalTable(-0.5, 2.5);
+    const out = new Uint8Array(8);
+    expect(mapColours(new Float32Array([0, 2]), table, -0.5, 2.5, out)).toBe(out);
+    expect(Array.from(out.slice(4, 8))).toEqual(Array.from(table.slice(8, 12)));
+    expect(mapColours(new Float32Array([0, 2, 1]), table, -0.5, 2.5, out)).not.toBe(out);
+    expect(Array.from(mapColours(new Float32Array([3]), table, 1, 1))).toEqual(Array.from(table.slice(0, 4)));
   });
   it('gives one flat colour per material', () => {
     const t = categoricalTable(-0.5, 2.5);

@@ -27,7 +27,33 @@ function fieldsOfJob(job: Job): FieldInfo[] {
   return availableFields(plan).filter((f) => raw.includes(f.request) || (DERIVED_FROM[f.request] && raw.includes(DERIVED_FROM[f.request])));
 }
 
+/** Where the time of one snapshot display went [ms] (window.__sphlab.lastShow; see frontend.md). */
+export interface ShowTiming {
+  k: number;
+  n: number;
+  nTotal: number;
+  field: string;
+  /** the frame was in the cache (no request) */
+  cached: boolean;
+  /** show() called → frame decoded (includes waiting for a prefetch in flight) */
+  fetchMs: number;
+  networkMs: number;
+  decodeMs: number;
+  /** frame ready → viewer ready (the lazily loaded chunk, the WebGL context) */
+  viewerWaitMs: number;
+  /** points, colours, bounds, camera, highlight */
+  buildMs: number;
+  renderCpuMs: number;
+  renderGpuMs: number;
+  renderMs: number;
+  /** show() called → picture on the canvas */
+  totalMs: number;
+  /** job view opened → picture */
+  sinceOpenMs: number;
+}
+
 export async function renderJob(app: HTMLElement, id: string, params: URLSearchParams) {
+  const openedAt = performance.now();
   let job: Job;
   try {
     job = await api.job(id);
@@ -106,6 +132,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
   prev.addEventListener('click', () => { setPlaying(false); if (current > 0) show(current - 1); });
   next.addEventListener('click', () => { setPlaying(false); if (current < snaps.length - 1) show(current + 1); });
   slider.addEventListener('input', () => { setPlaying(false); follow.checked = false; show(Number(slider.value)); });
+  follow.addEventListener('change', () => { if (follow.checked && snaps.length) { setPlaying(false); show(snaps.length - 1); } });
   const onKey = (e: KeyboardEvent) => {
     if ((e.target as HTMLElement).closest('input,textarea,select')) return;
     if (e.key === ' ') { e.preventDefault(); setPlaying(!playing); }
@@ -158,7 +185,16 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     dim === 3 ? (['+x', '-x', '+y', '-y', '+z', '-z', 'iso'] as const).map((p) => h('button.small', { 'data-cam': p, onclick: () => viewer?.cameraPreset(p) }, p)) : null);
   const shotBtn = h('button#screenshot', { title: 'PNG of the view with the colour bar' }, 'Screenshot (PNG)');
 
-  const diag = job.diagnostic;
+  /** the particles the run's diagnostic names (indices into the full, input-ordered set) */
+  const flagged = () => job.diagnostic?.particles ?? [];
+  const highlightLabel = h('span');
+  const highlightRow = h('label.check.warn#highlight-row', highlightCb, highlightLabel);
+  function drawHighlightRow() {
+    const n = flagged().length;
+    highlightRow.style.display = n === 0 ? 'none' : ''; // (label.check sets display, which beats `hidden`)
+    highlightLabel.textContent = ` highlight the ${n === 1 ? 'particle' : `${n} particles`} the diagnostic names`;
+  }
+  drawHighlightRow();
   const controls = h('div.controls',
     h('label', 'colour by', fieldSel),
     h('label', 'colour map', presetSel),
@@ -168,7 +204,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     h('label', 'plane position', clipPos),
     h('label.check', clipFlip, ' keep the other side'),
     h('div.label', 'camera'), camButtons,
-    diag?.particles?.length ? h('label.check.warn', highlightCb, ` highlight the ${diag.particles.length} particles the diagnostic names`) : null,
+    highlightRow,
     shotBtn,
   );
 
@@ -295,11 +331,15 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
         return;
       }
       const want = ['position', field.request];
+      const cached = store.has(k, want, mp);
+      const viewerReady = ensureViewer(); // the viewer chunk and its WebGL context load while the snapshot downloads
       const fr = await store.get(k, want, mp);
-      if (seq !== showSeq) return;
-      const tFetch = performance.now();
-      if (!viewer) await ensureViewer();
+      const tFetched = performance.now();
+      // a live snapshot event has no step (and, from the polling fallback, no time): the frame has both
+      if (snaps[k] && fr.header.step != null) { snaps[k].time = fr.header.time; snaps[k].step = fr.header.step; drawTimeLabel(); }
+      await viewerReady;
       if (!viewer || seq !== showSeq) return;
+      const tViewer = performance.now();
       const pos = fr.fields.position;
       const vals = fr.fields[field.request];
       const n = fr.header.n;
@@ -309,21 +349,26 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
       if (rangeMode === 'auto') range = computeRange(scalars, field, robust ? 'robust' as RangeMode : 'minmax');
       if (field.categorical) viewer.setCategorical(range);
       else if (viewer.categorical || viewer.table.length === 0) viewer.setPreset(preset);
-      viewer.setData(pts, scalars, dim);
-      viewer.setRange(range[0], range[1]);
+      viewer.setData(pts, scalars, dim, range);
       // the particles a diagnostic names (indices into the full set; present when i % stride == 0)
-      if (diag?.particles?.length && highlightCb.checked) {
+      if (flagged().length && highlightCb.checked) {
         const stride = fr.header.stride || 1;
         const hl: number[] = [];
-        for (const i of diag.particles) {
+        for (const i of flagged()) {
           if (i % stride !== 0) continue;
           const j = i / stride;
           if (j < n) hl.push(pts[3 * j], pts[3 * j + 1], pts[3 * j + 2]);
         }
         viewer.setHighlight(new Float32Array(hl));
-      } else viewer.setHighlight(null);
-      const renderMs = viewer.renderSync();
+        viewBox.dataset.highlighted = String(hl.length / 3);
+      } else {
+        viewer.setHighlight(null);
+        viewBox.dataset.highlighted = '0';
+      }
+      const tBuilt = performance.now();
+      const render = viewer.renderSync();
       const total = performance.now() - t0;
+      setTimeout(() => viewer?.showOrientationMarker(), 0); // after the first picture (a no-op later)
       drawBar();
       viewBox.dataset.ready = '1';
       viewBox.dataset.frame = String(k);
@@ -332,7 +377,20 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
       viewBox.dataset.nTotal = String(fr.header.n_total);
       viewBox.dataset.loadMs = total.toFixed(0);
       markRendered();
-      (window as unknown as S).__sphlab = { ...(window as unknown as S).__sphlab, lastShow: { k, n, nTotal: fr.header.n_total, fetchMs: tFetch - t0, renderMs, totalMs: total, field: field.key } };
+      const timing: ShowTiming = {
+        k, n, nTotal: fr.header.n_total, field: field.key, cached,
+        fetchMs: tFetched - t0,
+        networkMs: cached ? 0 : fr.fetch?.networkMs ?? 0,
+        decodeMs: cached ? 0 : fr.fetch?.decodeMs ?? 0,
+        viewerWaitMs: tViewer - tFetched,
+        buildMs: tBuilt - tViewer,
+        renderCpuMs: render.cpuMs,
+        renderGpuMs: render.gpuMs,
+        renderMs: render.totalMs,
+        totalMs: total,
+        sinceOpenMs: performance.now() - openedAt,
+      };
+      (window as unknown as S).__sphlab = { ...(window as unknown as S).__sphlab, lastShow: timing };
       fill(viewerInfo, 
         h('span', `${formatCount(n)}${fr.header.n_total > n ? ` of ${formatCount(fr.header.n_total)}` : ''} particles`),
         fr.header.stride > 1 ? h('span.warn', coarse ? ' · subsample, refining…' : ` · every ${fr.header.stride}th particle`) : null,
@@ -350,17 +408,29 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     }
   }
 
-  async function ensureViewer() {
-    if (viewer) return;
-    try {
-      viewerMod = await import('../viewer');
-      viewer = new viewerMod.ParticleViewer(viewBox);
-      fill(presetSel, ...viewerMod.PRESETS.map((p) => h('option', { value: p }, p)));
-      presetSel.value = preset;
-      viewer.setPointSize(Number(pointSize.value));
-    } catch (e) {
-      fill(viewerInfo, h('span.error', `3D viewer unavailable (WebGL2 needed): ${(e as Error).message}`));
-    }
+  let viewerLoading: Promise<void> | null = null;
+  /** Load the viewer once (a lazily loaded chunk); it compiles its shaders on a one-point cloud. */
+  function ensureViewer(): Promise<void> {
+    viewerLoading ??= (async () => {
+      try {
+        const t0 = performance.now();
+        viewerMod = await import('../viewer');
+        if (disposed) return;
+        const t1 = performance.now();
+        viewer = new viewerMod.ParticleViewer(viewBox, dim);
+        fill(presetSel, ...viewerMod.PRESETS.map((p) => h('option', { value: p }, p)));
+        presetSel.value = preset;
+        viewer.setPointSize(Number(pointSize.value));
+        const t2 = performance.now();
+        const warm = viewer.warmUp(!!job.diagnostic?.particles?.length);
+        // for tests and benchmarks: the viewer, and where its start-up time went [ms]
+        const viewerInit = { sinceOpenMs: t0 - openedAt, importMs: t1 - t0, createMs: t2 - t1, warmUpCpuMs: warm.cpuMs, warmUpGpuMs: warm.gpuMs };
+        (window as unknown as S).__sphlab = { ...(window as unknown as S).__sphlab, viewer, viewerInit };
+      } catch (e) {
+        fill(viewerInfo, h('span.error', `3D viewer unavailable (WebGL2 needed): ${(e as Error).message}`));
+      }
+    })();
+    return viewerLoading;
   }
 
   // ------------------------------------------------------------------ plots
@@ -436,12 +506,14 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
       return h('tr', h('td', label), h('td.num', h(`span.acc.${a < good ? 'good' : a < fair ? 'fair' : 'bad'}`, h('span.dot'), formatValue(v, 3))));
     };
     const cpps = costPerParticleStep(job);
+    const diag = job.diagnostic;
+    drawHighlightRow();
     fill(details, 
       job.error || diag
         ? h('div.panel.diagnostic#diagnostic',
             h('h3', '⚠ ', job.status === 'failed' ? 'The run failed' : 'Diagnostic'),
             job.error ? h('pre.error', job.error) : null,
-            diag ? h('div', diag.message ? h('p', diag.message) : null,
+            diag ? h('div', diag.message && diag.message !== job.error ? h('p', diag.message) : null,
               h('div.small', [diag.quantity ? `quantity: ${diag.quantity}` : '', diag.time != null ? ` · t = ${formatValue(diag.time)} s` : '', diag.step != null ? ` · step ${diag.step}` : ''].join('')),
               diag.particles?.length ? h('div.small', `particles: ${diag.particles.slice(0, 20).join(', ')}${diag.particles.length > 20 ? ` … (${diag.particles.length})` : ''} — shown in magenta in the viewer`) : null) : null)
         : null,
@@ -487,6 +559,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     h('h2', 'Details'), details,
   );
   if (dim === 1) viewBox.hidden = true;
+  else ensureViewer(); // in parallel with the snapshot list and the first snapshot
   drawHead();
   drawDetails();
 
@@ -502,7 +575,8 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
       const want = params.get('frame');
       const k = want != null && current < 0 ? Math.min(snaps.length - 1, Number(want)) : snaps.length - 1;
       // a failed run: show the snapshot nearest the diagnostic
-      await show(diag?.time != null && current < 0 ? nearest(diag.time) : k);
+      const tDiag = job.diagnostic?.time;
+      await show(tDiag != null && current < 0 ? nearest(tDiag) : k);
     } else drawTimeLabel();
   }
   function nearest(t: number) {
@@ -557,6 +631,9 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     closeStream();
     await refresh();
     await loadSnapshots(follow.checked);
+    // a run that tripped a guard: go to the snapshot nearest the trip, where the flagged particles are drawn
+    const tDiag = job.diagnostic?.time;
+    if (tDiag != null && flagged().length && snaps.length) await show(nearest(tDiag));
     loadSeries();
     loadFragments();
     follow.checked = false;
