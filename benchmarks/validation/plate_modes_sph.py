@@ -1,0 +1,81 @@
+"""First bending mode of the Gray et al. (2001) plate with sphlab, clamped or free-free: T from the tip velocity.
+
+The tip's transverse velocity (mean over the last lattice column) starts at its maximum in the thin-plate mode
+shape and first crosses zero at T/4. Free-free (beta L = 4.73004, no clamp particles) runs in ~1 minute, so the
+sensitivity to resolution and to each option is cheap to map; compare with plate_modes_fem.py.
+
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_sph.py free 0.002 [key=value ...]
+
+keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), alpha, beta, balsara (0/1).
+"""
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sphcore.runner import setup
+from sphcore.schema import Scenario
+
+K, MU, RHO, L, H = 3.252e6, 7.1582e5, 1000.0, 0.2, 0.02
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "oscillating_plate.json"
+
+
+def scene(dx: float, free: bool, opts: dict) -> Scenario:
+    d = json.loads(EXAMPLE.read_text())
+    d["resolution"]["dx"] = dx
+    d["time"]["t_end"] = 1.0
+    phys, av = d["physics"], d["physics"]["artificial_viscosity"]
+    for k, v in opts.items():
+        if k == "h_over_dx":
+            d["resolution"]["h_over_dx"] = float(v)
+        elif k == "kernel":
+            d["resolution"]["kernel"] = v
+        elif k in ("kgc", "vgc"):
+            phys[{"kgc": "kernel_gradient_correction", "vgc": "velocity_gradient_correction"}[k]] = v == "1"
+        elif k in ("alpha", "beta"):
+            av[k] = float(v)
+        elif k == "balsara":
+            av["balsara"] = v == "1"
+        else:
+            raise SystemExit(f"unknown option {k}")
+    if free:
+        plate = next(b for b in d["bodies"] if b["name"] == "plate")
+        plate.pop("velocity_mode")
+        plate["shape"] = {"kind": "box", "min": [-L / 2, -H / 2], "max": [L / 2, H / 2]}
+        d["bodies"] = [plate]
+    return Scenario.model_validate(d)
+
+
+def first_mode_period(dx: float, free: bool, opts: dict) -> dict:
+    sim = setup(scene(dx, free, opts))
+    a = sim.arrays
+    s = a["x"][:, 0] + (L / 2 if free else 0.0)  # distance from the left end / the root
+    beta = 4.73004074 if free else 1.87510407
+    k = beta / L
+    if free:
+        sg = (math.cosh(beta) - math.cos(beta)) / (math.sinh(beta) - math.sin(beta))
+        a["v"][:, 1] = 0.05 * (np.cosh(k * s) + np.cos(k * s) - sg * (np.sinh(k * s) + np.sin(k * s))) / 2.0
+        a["v"][:, 0] = 0.0
+    lam = K - 2 * MU / 3
+    Ep = 4 * MU * (lam + MU) / (lam + 2 * MU)  # plane-strain plate modulus E / (1 - nu^2)
+    thin = 2 * math.pi / math.sqrt(Ep * H * H * k**4 / (12 * RHO))
+    tip = s > L - dx
+    sign = np.sign(a["v"][tip, 1].mean())
+    t0, v0 = 0.0, sign * a["v"][tip, 1].mean()
+    while sim.t < 0.6 * thin:
+        sim.advance(2, 1.0)
+        v1 = sign * a["v"][tip, 1].mean()
+        if v0 > 0.0 >= v1:
+            T = 4.0 * (t0 + (sim.t - t0) * v0 / (v0 - v1))
+            return {"case": "free-free" if free else "cantilever", "dx": dx, "options": opts, "T": T, "thin_plate": thin, "error": T / thin - 1}
+        t0, v0 = sim.t, v1
+    raise SystemExit("no zero crossing of the tip velocity")
+
+
+if __name__ == "__main__":
+    case, dx = sys.argv[1], float(sys.argv[2])
+    opts = dict(kv.split("=", 1) for kv in sys.argv[3:])
+    print(json.dumps(first_mode_period(dx, case == "free", opts)))
