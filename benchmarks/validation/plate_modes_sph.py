@@ -6,7 +6,7 @@ sensitivity to resolution and to each option is cheap to map; compare with plate
 
     NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_sph.py free 0.002 [key=value ...]
 
-keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), alpha, beta, balsara (0/1).
+keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), alpha, beta, balsara (0/1), scheme, courant.
 """
 
 import json
@@ -37,6 +37,8 @@ def scene(dx: float, free: bool, opts: dict) -> Scenario:
             phys[{"kgc": "kernel_gradient_correction", "vgc": "velocity_gradient_correction"}[k]] = v == "1"
         elif k in ("alpha", "beta"):
             av[k] = float(v)
+        elif k in ("scheme", "courant"):
+            d["integrator"][k] = v if k == "scheme" else float(v)
         elif k == "balsara":
             av["balsara"] = v == "1"
         else:
