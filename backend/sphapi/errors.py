@@ -31,5 +31,29 @@ def refine(err: dict[str, Any], *, strip: int = 0) -> dict[str, Any]:
     return {"loc": loc, "path": ".".join(str(p) for p in path_parts), "msg": msg, "type": err.get("type")}
 
 
+def model_path(data: Any, parts: list[str | int]) -> list[str | int]:
+    """Drop the location segments the submitted JSON does not have.
+
+    pydantic puts a tagged union's tag into ``loc`` (``materials.gas.eos.ideal_gas.gamma``); the field a
+    user edits is ``materials.gas.eos.gamma``.  A string segment that is not a key of the object at that
+    point, and is its ``kind`` or is followed by one of its keys, is such a tag and is skipped.
+    """
+    out: list[str | int] = []
+    node = data
+    for i, seg in enumerate(parts):
+        if isinstance(node, dict) and isinstance(seg, str) and seg not in node:
+            nxt = parts[i + 1] if i + 1 < len(parts) else None
+            if node.get("kind") == seg or (nxt is not None and nxt in node):
+                continue  # a union tag / validator name, not a field of the scenario
+        out.append(seg)
+        if isinstance(node, dict) and isinstance(seg, str):
+            node = node.get(seg)
+        elif isinstance(node, list) and isinstance(seg, int) and 0 <= seg < len(node):
+            node = node[seg]
+        else:
+            node = None
+    return out
+
+
 def field_error(loc: list[str | int], msg: str, type_: str = "limit", *, strip: int = 0) -> dict[str, Any]:
     return {"loc": loc, "path": ".".join(str(p) for p in loc[strip:]), "msg": msg, "type": type_}

@@ -219,13 +219,16 @@ class Stack:
         p.wait(10)
 
     # ------------------------------------------------------------------ api
-    def start_api(self, timeout: float = 30.0) -> None:
+    def check_port(self) -> None:
         with socket.socket() as probe:
             probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
                 probe.bind((self.host, self.port))
             except OSError:
                 raise RuntimeError(f"port {self.host}:{self.port} is in use; pick another with SPHLAB_PORT") from None
+
+    def start_api(self, timeout: float = 30.0) -> None:
+        self.check_port()
         args = [sys.executable, "-m", "uvicorn", "sphapi.main:app", "--host", self.host, "--port", str(self.port),
                 "--log-level", "warning", "--no-access-log", "--timeout-graceful-shutdown", "3"]
         instance = os.urandom(8).hex()
@@ -261,6 +264,7 @@ class Stack:
 
     def start(self) -> str:
         """Broker, migrated store, worker ``w1`` and API, in that order; returns the admin token."""
+        self.check_port()  # before anything starts: a second launcher must not add a worker to the first one's queue
         self.start_redis()
         self.migrate()
         token = _admin_token(self)
@@ -314,7 +318,11 @@ def main() -> int:
     signal.signal(signal.SIGINT, _sig)
     signal.signal(signal.SIGTERM, _sig)
     try:
-        token = stack.start()
+        try:
+            token = stack.start()
+        except RuntimeError as exc:  # a busy port, a broker or worker that would not start: say it, no traceback
+            print(f"sphlab: {exc}", file=sys.stderr, flush=True)
+            return 1
         st = stack.settings()
         print(f"\nsphlab is running at {stack.base_url}/\n"
               f"  admin token: {token}   (also in {stack.data_dir / 'admin.token'})\n"
@@ -331,6 +339,10 @@ def main() -> int:
             if stack.api and stack.api.poll() is not None:
                 print("API exited; restarting", flush=True)
                 stack.start_api()
+            if stack.redis and stack.redis.poll() is not None:  # its append-only file keeps the queue
+                print(f"redis exited ({stack.redis.returncode}); restarting", flush=True)
+                stack.redis = None
+                stack.start_redis()
     finally:
         print("stopping worker, API, broker ...", flush=True)
         stack.stop()

@@ -113,8 +113,8 @@ def reap(s: Session, *, send: Callable[[str, int], None], publish: Callable[[str
             send(jid, attempt + 1)
         if publish:
             publish(jid, "status", {"status": vals["status"], "attempt": vals.get("attempt", attempt),
-                                    "reason": note["reason"]})
-            if action != "requeued":
-                publish(jid, "done", {"status": vals["status"]})
+                                    "reason": note["reason"], "error": vals.get("error")})
+            if action != "requeued":  # like the worker's own "done": say why (SSE clients stop here)
+                publish(jid, "done", {"status": vals["status"], "error": vals.get("error")})
         actions.append((jid, action))
     return actions

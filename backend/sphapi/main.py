@@ -17,7 +17,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from . import __version__
 from .config import Settings, get_settings
 from .db import session_factory, upgrade_db
-from .errors import refine
+from .errors import model_path, refine
 from .events import Publisher
 from .routers import auth, events, jobs, results, scenario, studies
 
@@ -152,14 +152,22 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
     async def _validation(request: Request, exc: RequestValidationError):
         strip = 1
         errs = []
+        body = getattr(exc, "body", None)
+        scenario = body.get("scenario") if isinstance(body, dict) else None
         for e in exc.errors():
             e = dict(e)
             e.pop("input", None)
-            e.pop("ctx", None)
+            ctx = e.pop("ctx", None) or {}
             e.pop("url", None)
+            if e.get("type") == "json_invalid":  # loc is ["body", <character offset>], not a field
+                pos = e.get("loc", [None, None])[-1]
+                errs.append({"loc": ["body"], "path": "", "type": "json_invalid",
+                             "msg": f"request body is not valid JSON: {ctx.get('error', 'decode error')} "
+                                    f"(at character {pos})"})
+                continue
             r = refine(e, strip=strip)
-            if r["loc"][:2] == ["body", "scenario"]:  # paths are relative to the scenario
-                r["path"] = ".".join(str(p) for p in r["loc"][2:])
+            if r["loc"][:2] == ["body", "scenario"] and len(r["loc"]) > 2:  # paths are relative to the scenario
+                r["path"] = ".".join(str(p) for p in model_path(scenario, r["loc"][2:]))
                 r["msg"] = r["msg"].removeprefix("scenario.")
             errs.append(r)
         return JSONResponse({"detail": errs}, status_code=422)
@@ -179,11 +187,12 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
         return await http_exception_handler(request, exc)
 
     api = APIRouter(prefix="/api/v1", responses={
-        400: {"description": "malformed request body (not JSON)"},
+        400: {"description": "a request body that cannot be decoded at all (e.g. not UTF-8)"},
         401: {"description": "missing or invalid token"},
         404: {"description": "no such job or snapshot"},
         413: {"description": "request body too large"},
-        422: {"description": "invalid input; `detail` lists errors with `loc`, `path` and `msg`"},
+        422: {"description": "invalid input (also a body that is not JSON: type `json_invalid`); `detail` lists "
+                    "errors with `loc`, `path` and `msg`"},
     })
 
     @api.get("/health", tags=["meta"], summary="Liveness (no auth)")

@@ -161,6 +161,8 @@ def _run_claimed(job_id, attempt, owner, settings, Session, pub) -> dict:
             if attempt > 1 and job.progress:  # a resumed run's progress continues from where the lost one got
                 ctl.progress = dict(job.progress)
         resume = _resume_source(results, job_id, attempt) if attempt > 1 else None
+        if attempt > 1:  # recorded now, not only at finish: a resumed attempt that is lost in turn still says so
+            ctl._beat(extra={"resumed_from": str(resume.relative_to(results)) if resume else None})
         t0 = time.monotonic()
         res = run_scenario(scenario, out, control=ctl, resume_from=resume,
                            attrs={"job_id": job_id, "attempt": attempt})
