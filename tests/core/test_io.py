@@ -301,3 +301,25 @@ def test_series_longer_than_one_chunk_reads_back_in_order(tmp_path):
     live.close()
     with ResultReader(p) as r:
         np.testing.assert_array_equal(r.series()["time"], np.arange(t, dtype=float))
+
+
+def test_resumed_run_measures_conservation_from_the_scenarios_start(tmp_path):
+    """A run resumed from an earlier attempt's last snapshot continues bit for bit, and its energy error and
+    momentum drift are measured against the scenario's t = 0 state, not the state it resumed from (so they
+    equal the uninterrupted run's: most of Sod's energy error is made in the first half)."""
+    from scenarios import example
+
+    from sphcore.runner import run_scenario
+
+    full = example("sod_shock_tube", time={"t_end": 0.2}, output={"snapshot_interval": 0.05})
+    first = example("sod_shock_tube", time={"t_end": 0.1}, output={"snapshot_interval": 0.05})
+    straight = run_scenario(full, tmp_path / "straight.h5")
+    leg1 = run_scenario(first, tmp_path / "attempt-1.h5")
+    resumed = run_scenario(full, tmp_path / "attempt-2.h5", resume_from=tmp_path / "attempt-1.h5")
+    assert resumed.status == "succeeded" and resumed.resumed_from
+    assert leg1.accuracy["energy_error"] > 0.5 * straight.accuracy["energy_error"] > 0  # the first half counts
+    assert resumed.accuracy["energy_error"] == pytest.approx(straight.accuracy["energy_error"], rel=1e-9)
+    assert resumed.accuracy["momentum_drift"] == pytest.approx(straight.accuracy["momentum_drift"], rel=1e-6, abs=1e-15)
+    with ResultReader(tmp_path / "straight.h5") as a, ResultReader(tmp_path / "attempt-2.h5") as b:
+        assert b.times()[0] == pytest.approx(0.1)
+        np.testing.assert_array_equal(b.snapshot(b.n_snapshots - 1)["position"], a.snapshot(a.n_snapshots - 1)["position"])

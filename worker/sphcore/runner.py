@@ -397,6 +397,16 @@ def _initial_row(sim: Simulation) -> np.ndarray:
     return row
 
 
+def _conservation_reference(sim: Simulation) -> tuple[np.ndarray, float, float]:
+    """The history row of the current state, and the scales of linear and angular momentum
+    (sum m|v| and sum m|r - r_com||v|) that momentum drifts are measured against."""
+    a = sim.arrays
+    speed = np.sqrt(np.sum(a["v"] ** 2, axis=1))
+    com = np.sum(a["m"][:, None] * a["x"], axis=0) / np.sum(a["m"])
+    arm = np.sqrt(np.sum((a["x"] - com) ** 2, axis=1))
+    return _initial_row(sim), float(np.sum(a["m"] * speed)), float(np.sum(a["m"] * arm * speed))
+
+
 def _restore(sim: Simulation, path: Path) -> tuple[float, int, int]:
     """Load the last complete snapshot of an earlier attempt (full float64 state)."""
     from .io import ResultReader
@@ -456,13 +466,16 @@ def run_scenario(
         sim.arrays["prm"][P["dt_min"]] = sc.guards.dt_min_fraction * dt_ref
     resumed = None
     snap_index = 0
+    sim.evaluate()
+    # energy and momenta are measured against the scenario's own t = 0 state, also when resuming
+    ref, p_scale, l_scale = _conservation_reference(sim)
     if resume_from is not None:
         _restore(sim, Path(resume_from))
         resumed = str(resume_from)
         dt0 = sim.evaluate()
+        row0 = _initial_row(sim)
     else:
-        sim.evaluate()
-    row0 = _initial_row(sim)
+        row0 = ref
     fields = _snapshot_fields(sim)
     plan_d = sim.plan.model_dump()
     plan_d["key"] = sim.plan.key
@@ -504,14 +517,10 @@ def run_scenario(
         control.on_snapshot(snap_index, sim.t)
         snap_index += 1
 
-    E0 = row0[H["total_energy"]]
-    e_scale = abs(row0[H["kinetic_energy"]]) + abs(row0[H["internal_energy"]]) + abs(row0[H["potential_energy"]])
-    p_scale = float(np.sum(sim.arrays["m"] * np.sqrt(np.sum(sim.arrays["v"] ** 2, axis=1))))
-    com = np.sum(sim.arrays["m"][:, None] * sim.arrays["x"], axis=0) / np.sum(sim.arrays["m"])
-    rel = sim.arrays["x"] - com
-    l_scale = float(np.sum(sim.arrays["m"] * np.sqrt(np.sum(rel**2, axis=1)) * np.sqrt(np.sum(sim.arrays["v"] ** 2, axis=1))))
-    P0 = row0[[H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
-    L0 = row0[[H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
+    E0 = ref[H["total_energy"]]
+    e_scale = abs(ref[H["kinetic_energy"]]) + abs(ref[H["internal_energy"]]) + abs(ref[H["potential_energy"]])
+    P0 = ref[[H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
+    L0 = ref[[H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
     writer.append_series(_series_rows(row0[None, :], 0.0))
     snapshot()
 
@@ -521,7 +530,7 @@ def run_scenario(
     status, diagnostic, error = "succeeded", None, None
     chunk = 8
     step_s = 0.0
-    ke_max = abs(row0[H["kinetic_energy"]])
+    ke_max = max(abs(ref[H["kinetic_energy"]]), abs(row0[H["kinetic_energy"]]))
     max_drho = 0.0
     energy_error = 0.0
     last = row0
