@@ -1,58 +1,12 @@
-"""Errors that name the field: pydantic locations, plus the path a model validator names in its message."""
+"""The API's error records; the field-naming rules themselves live in ``sphcore.schema.errors``."""
 
 from __future__ import annotations
 
-import re
 from typing import Any
 
-_PREFIX = re.compile(r"^(?:Value error, )?((?:[A-Za-z_][A-Za-z0-9_]*)(?:\[\d+\]|\.[A-Za-z_][A-Za-z0-9_]*)*): ")
-_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+from sphcore.schema.errors import model_path, refine, scenario_errors
 
-
-def _split(path: str) -> list[str | int]:
-    out: list[str | int] = []
-    for name, idx in _PART.findall(path):
-        out.append(int(idx) if idx else name)
-    return out
-
-
-def refine(err: dict[str, Any], *, strip: int = 0) -> dict[str, Any]:
-    """One pydantic error -> {loc, path, msg, type}; ``strip`` leading loc entries are dropped from path."""
-    loc = list(err.get("loc", ()))
-    msg = str(err.get("msg", ""))
-    m = _PREFIX.match(msg)
-    if m and err.get("type") == "value_error":
-        extra = _split(m.group(1))
-        loc = loc + extra  # the validator's path is relative to the model that raised
-        msg = msg[len("Value error, "):] if msg.startswith("Value error, ") else msg
-    elif msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    path_parts = loc[strip:]
-    return {"loc": loc, "path": ".".join(str(p) for p in path_parts), "msg": msg, "type": err.get("type")}
-
-
-def model_path(data: Any, parts: list[str | int]) -> list[str | int]:
-    """Drop the location segments the submitted JSON does not have.
-
-    pydantic puts a tagged union's tag into ``loc`` (``materials.gas.eos.ideal_gas.gamma``); the field a
-    user edits is ``materials.gas.eos.gamma``.  A string segment that is not a key of the object at that
-    point, and is its ``kind`` or is followed by one of its keys, is such a tag and is skipped.
-    """
-    out: list[str | int] = []
-    node = data
-    for i, seg in enumerate(parts):
-        if isinstance(node, dict) and isinstance(seg, str) and seg not in node:
-            nxt = parts[i + 1] if i + 1 < len(parts) else None
-            if node.get("kind") == seg or (nxt is not None and nxt in node):
-                continue  # a union tag / validator name, not a field of the scenario
-        out.append(seg)
-        if isinstance(node, dict) and isinstance(seg, str):
-            node = node.get(seg)
-        elif isinstance(node, list) and isinstance(seg, int) and 0 <= seg < len(node):
-            node = node[seg]
-        else:
-            node = None
-    return out
+__all__ = ["field_error", "model_path", "refine", "scenario_errors"]
 
 
 def field_error(loc: list[str | int], msg: str, type_: str = "limit", *, strip: int = 0) -> dict[str, Any]:

@@ -10,7 +10,7 @@ from sphcore.particles import GeometryError, build_particles
 from sphcore.schema import Scenario, estimate_cost, resolve_plan
 
 from .config import Settings
-from .errors import field_error, model_path, refine
+from .errors import field_error, scenario_errors
 
 
 def plan_out(sc: Scenario) -> dict[str, Any]:
@@ -66,10 +66,7 @@ def validate_raw(raw: Any, settings: Settings) -> dict[str, Any]:
     try:
         sc = Scenario.model_validate(raw)
     except ValidationError as exc:
-        errs = [refine(e) for e in exc.errors(include_url=False, include_context=False, include_input=False)]
-        for e in errs:  # the path names the field as the user wrote it (no union tags)
-            e["path"] = ".".join(str(p) for p in model_path(raw, list(e["loc"])))
-        return {"valid": False, "errors": errs, "plan": None, "estimate": None, "limit_errors": []}
+        return {"valid": False, "errors": scenario_errors(exc, raw), "plan": None, "estimate": None, "limit_errors": []}
     try:
         plan, est = plan_out(sc), estimate_out(sc)
     except (ValueError, ZeroDivisionError, OverflowError, KeyError, TypeError) as exc:

@@ -25,7 +25,9 @@ def load_scenario(path: Path):
     """Parse and validate a scenario file; exits with the field-named errors on failure."""
     from pydantic import ValidationError
 
+    from .particles import GeometryError, build_particles
     from .schema import Scenario
+    from .schema.errors import bare_message, scenario_errors
 
     try:
         data = json.loads(Path(path).read_text())
@@ -33,26 +35,27 @@ def load_scenario(path: Path):
         console.print(f"[red]{path}: {exc}[/red]")
         raise typer.Exit(2)
     try:
-        return Scenario.model_validate(data)
+        sc = Scenario.model_validate(data)
     except ValidationError as exc:
-        for err in exc.errors():
-            loc = ".".join(str(p) for p in err["loc"])
-            console.print(f"[red]{loc or '(scenario)'}[/red]: {err['msg']}")
+        for err in scenario_errors(exc, data):
+            console.print(f"[red]{err['path'] or '(scenario)'}[/red]: {bare_message(err['msg'])}")
         raise typer.Exit(2)
+    try:
+        build_particles(sc)  # overlapping bodies, an empty deposit: errors of the geometry, named like the rest
+    except GeometryError as exc:
+        console.print(f"[red]{'.'.join(str(p) for p in exc.loc)}[/red]: {bare_message(str(exc))}")
+        raise typer.Exit(2)
+    return sc
 
 
 @app.command()
 def validate(scenario: Path = typer.Argument(..., help="scenario JSON file")):
     """Validate a scenario; print its physics plan and cost estimate."""
-    from .particles import GeometryError, build_particles
+    from .particles import build_particles
     from .schema import estimate_cost, resolve_plan
 
     sc = load_scenario(scenario)
-    try:
-        ps = build_particles(sc)
-    except GeometryError as exc:
-        console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2)
+    ps = build_particles(sc)
     plan = resolve_plan(sc)
     est = estimate_cost(sc)
     print(f"{scenario}: valid")

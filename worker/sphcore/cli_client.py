@@ -90,7 +90,7 @@ def register(app: typer.Typer) -> None:
         for col in ("id", "name", "owner", "status", "particles", "wall s", "energy err", "created"):
             t.add_column(col)
         for j in data["items"]:
-            t.add_row(j["id"][:8], j["name"], j["owner"], j["status"], str(j.get("n_particles") or ""),
+            t.add_row(j["id"], j["name"], j["owner"], j["status"], str(j.get("n_particles") or ""),
                       f"{j['wall_seconds']:.1f}" if j.get("wall_seconds") else "",
                       f"{j['energy_error']:.2e}" if j.get("energy_error") is not None else "", j["created_at"][:19])
         Console().print(t)
