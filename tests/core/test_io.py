@@ -304,9 +304,10 @@ def test_series_longer_than_one_chunk_reads_back_in_order(tmp_path):
 
 
 def test_resumed_run_measures_conservation_from_the_scenarios_start(tmp_path):
-    """A run resumed from an earlier attempt's last snapshot continues bit for bit, and its energy error and
-    momentum drift are measured against the scenario's t = 0 state, not the state it resumed from (so they
-    equal the uninterrupted run's: most of Sod's energy error is made in the first half)."""
+    """A run resumed from an earlier attempt's last snapshot continues bit for bit; its file holds the whole run
+    (the earlier snapshots and series are carried over); its energy error and momentum drift are measured
+    against the scenario's t = 0 state, not the state it resumed from (so they equal the uninterrupted run's:
+    most of Sod's energy error is made in the first half)."""
     from scenarios import example
 
     from sphcore.runner import run_scenario
@@ -321,5 +322,10 @@ def test_resumed_run_measures_conservation_from_the_scenarios_start(tmp_path):
     assert resumed.accuracy["energy_error"] == pytest.approx(straight.accuracy["energy_error"], rel=1e-9)
     assert resumed.accuracy["momentum_drift"] == pytest.approx(straight.accuracy["momentum_drift"], rel=1e-6, abs=1e-15)
     with ResultReader(tmp_path / "straight.h5") as a, ResultReader(tmp_path / "attempt-2.h5") as b:
-        assert b.times()[0] == pytest.approx(0.1)
-        np.testing.assert_array_equal(b.snapshot(b.n_snapshots - 1)["position"], a.snapshot(a.n_snapshots - 1)["position"])
+        assert b.n_snapshots == a.n_snapshots == 5
+        np.testing.assert_array_equal(b.times(), a.times())
+        for k in range(a.n_snapshots):
+            np.testing.assert_array_equal(b.snapshot(k)["position"], a.snapshot(k)["position"])
+        sa, sb = a.series(), b.series()
+        np.testing.assert_array_equal(sb["time"], sa["time"])
+        np.testing.assert_array_equal(sb["total_energy"], sa["total_energy"])

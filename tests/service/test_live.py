@@ -294,8 +294,11 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     with ResultReader(a2) as r2, ResultReader(live_service.results_dir / ref_j["result_path"]) as rr:
         attrs = r2.attrs
         assert attrs.get("resumed_from") and int(attrs.get("attempt")) == 2
-        assert float(r2.times()[0]) == pytest.approx(t1_last)  # resumed from the last complete snapshot
-        assert float(r2.times()[-1]) == pytest.approx(float(rr.times()[-1]))
+        # resumed from the last complete snapshot, with the earlier ones carried over: the file is the whole run
+        assert float(r2.steps()[0]) == 0 and float(r2.times()[0]) == 0.0
+        np.testing.assert_allclose(r2.times(), rr.times(), rtol=1e-12)
+        assert t1_last in r2.times()
+        assert r2.series()["time"][0] == 0.0
         fin, fref = r2.snapshot(-1), rr.snapshot(-1)
     assert n1 >= 3
     for f in ("position", "velocity", "density", "internal_energy"):

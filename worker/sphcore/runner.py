@@ -438,6 +438,31 @@ def _restore(sim: Simulation, path: Path) -> tuple[float, int, int]:
     return t, step, k
 
 
+def _carry_over(writer, source: Path, t_resume: float) -> int:
+    """Copy an earlier attempt's snapshots before ``t_resume`` (with their fragments) and its series rows up
+    to there into the new result, so that a resumed run's file holds the whole run. Returns the count copied."""
+    from .io import ResultReader
+
+    with ResultReader(source) as rd:
+        times = rd.times()
+        steps = rd.steps()
+        keep = [k for k in range(rd.n_snapshots) if times[k] < t_resume * (1 - 1e-12)]
+        for k in keep:
+            writer.write_snapshot(int(steps[k]), float(times[k]), rd.snapshot(k, list(writer.fields)))
+            if writer.has_fragments and rd.has_fragments:
+                try:
+                    fr = rd.fragments(k)
+                except KeyError:
+                    continue
+                writer.write_fragments(k, count=fr["count"], masses=fr["masses"], com_velocities=fr["velocities"],
+                                       largest_fraction=fr["largest_fraction"])
+        series = rd.series()
+        rows = series["time"] < t_resume * (1 - 1e-12)
+        if rows.any():
+            writer.append_series({key: v[rows] for key, v in series.items()})
+    return len(keep)
+
+
 def run_scenario(
     scenario: Scenario,
     out_path: Path | str,
@@ -521,6 +546,8 @@ def run_scenario(
     e_scale = abs(ref[H["kinetic_energy"]]) + abs(ref[H["internal_energy"]]) + abs(ref[H["potential_energy"]])
     P0 = ref[[H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
     L0 = ref[[H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
+    if resumed:
+        snap_index = _carry_over(writer, Path(resume_from), sim.t)
     writer.append_series(_series_rows(row0[None, :], 0.0))
     snapshot()
 
