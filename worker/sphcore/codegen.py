@@ -307,22 +307,57 @@ def generate(plan: Plan) -> str:
 
     # ---------------- gather pass helper ------------------------------------------------------
     def neighbour_loop(body: list[str]):
-        """Emit the loops over the 3^D cells around particle i with j in them (periodic in x)."""
+        """Emit the loops over the 3^D cells around particle i with j in them (periodic in x).
+
+        The cells c0 - 1 .. c0 + 1 of one row (fixed c1, c2) are adjacent in the cell-sorted order, so each
+        row is one contiguous index range (two where a periodic row wraps), visited in the same order as
+        cell by cell: 3^(D-1) range loops instead of 3^D cell loops.
+        """
         s("rem = cell_of[i]")
         for a in C:
             s(f"ci{a} = rem % ncell[{a}]", "rem //= ncell[" + str(a) + "]")
+        # x extent of the rows relative to the row start: [xa0, xb0) and (periodic wrap only) [xa1, xb1)
+        if plan.periodic:
+            s(
+                "nc0 = ncell[0]",
+                "xa1 = 0",
+                "xb1 = 0",
+                "if nc0 == 1:",
+                "    xa0 = 0",
+                "    xb0 = 1",
+                "elif ci0 == 0:",
+                "    xa0 = nc0 - 1",
+                "    xb0 = nc0",
+                "    xa1 = 0",
+                "    xb1 = 2",
+                "elif ci0 == nc0 - 1:",
+                "    xa0 = nc0 - 2",
+                "    xb0 = nc0",
+                "    xa1 = 0",
+                "    xb1 = 1",
+                "else:",
+                "    xa0 = ci0 - 1",
+                "    xb0 = ci0 + 2",
+            )
+        else:
+            s("xa0 = ci0 - 1 if ci0 > 0 else 0", "xb0 = ci0 + 2 if ci0 + 2 <= ncell[0] else ncell[0]")
         depth = 0
-        for a in reversed(C):
+        for a in reversed(range(1, D)):
             s(f"for o{a} in range(-1, 2):")
             s.indent()
             depth += 1
             s(f"c{a} = ci{a} + o{a}")
-            if a == 0 and plan.periodic:
-                s("if ncell[0] == 1 and o0 != 0:", "    continue", "c0 = c0 % ncell[0]")
-            else:
-                s(f"if c{a} < 0 or c{a} >= ncell[{a}]:", "    continue")
-        cell = {1: "c0", 2: "c0 + ncell[0] * c1", 3: "c0 + ncell[0] * (c1 + ncell[1] * c2)"}[D]
-        s(f"c = {cell}", "for kk in range(start[c], start[c + 1]):")
+            s(f"if c{a} < 0 or c{a} >= ncell[{a}]:", "    continue")
+        row = {1: "0", 2: "ncell[0] * c1", 3: "ncell[0] * (c1 + ncell[1] * c2)"}[D]
+        s(f"row = {row}")
+        if plan.periodic:
+            s("for sg in range(2):")
+            s.indent()
+            depth += 1
+            s("ka = start[row + xa0] if sg == 0 else start[row + xa1]", "kb = start[row + xb0] if sg == 0 else start[row + xb1]")
+            s("for kk in range(ka, kb):")
+        else:
+            s("for kk in range(start[row + xa0], start[row + xb0]):")
         s.indent()
         s("j = order[kk]", "if j == i:", "    continue")
         for a in C:
@@ -330,7 +365,7 @@ def generate(plan: Plan) -> str:
         if plan.periodic:
             s("if dx0 > 0.5 * plen:", "    dx0 -= plen", "elif dx0 < -0.5 * plen:", "    dx0 += plen")
         s("r2 = " + " + ".join(f"dx{a} * dx{a}" for a in C))
-        s("hij = 0.5 * (hi + h[j])", "if r2 >= SUPPORT * SUPPORT * hij * hij:", "    continue")
+        s("hj = h[j]", "hij = 0.5 * (hi + hj)", "if r2 >= SUPPORT * SUPPORT * hij * hij:", "    continue")
         for line in body:
             s(line)
         s.dedent(depth + 1)
@@ -348,14 +383,15 @@ def generate(plan: Plan) -> str:
         for a in C:
             s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
         s("hi = h[i]")
-        body = ["r = math.sqrt(r2)", "q = r / hij"]
+        s("ihi = 1.0 / hi")
+        body = ["r = math.sqrt(r2)"] + _inverse_h(D + 1) + ["q = r * ihij"]
         if plan.density == "summation":
-            s(f"rho_sum = m[i] * SIGMA * kernel_w(0.0) / hi ** {D}")
-            body += [f"rho_sum += m[j] * SIGMA * kernel_w(q) / hij ** {D}"]
+            s(f"rho_sum = m[i] * SIGMA * kernel_w(0.0) * {_ipow('ihi', D)}")
+            body += [f"rho_sum += m[j] * SIGMA * kernel_w(q) * ih{D}"]
         if plan.balsara:
             s("div = 0.0", "cx = 0.0", "cy = 0.0", "cz = 0.0")
             body += [
-                f"fac = SIGMA * kernel_dwdq(q) / (hij ** {D + 1} * r) if r > 1e-12 * hij else 0.0",
+                f"fac = SIGMA * kernel_dwdq(q) * ih{D + 1} / r if r > 1e-12 * hij else 0.0",
             ]
             body += [f"gw{a} = fac * dx{a}" for a in C]
             body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
@@ -391,8 +427,9 @@ def generate(plan: Plan) -> str:
         for a in C:
             for b in C:
                 s(f"mc{a}{b} = 0.0")
-        body = ["r = math.sqrt(r2)", f"fac = SIGMA * kernel_dwdq(r / hij) / (hij ** {D + 1} * r) if r > 1e-12 * hij else 0.0",
-                "vj_ = m[j] / rho[j]"]
+        s("ihi = 1.0 / hi")
+        body = ["r = math.sqrt(r2)"] + _inverse_h(D + 1)
+        body += [f"fac = SIGMA * kernel_dwdq(r * ihij) * ih{D + 1} / r if r > 1e-12 * hij else 0.0", "vj_ = m[j] / rho[j]"]
         for a in C:
             for b in C:
                 body += [f"mc{a}{b} -= vj_ * dx{a} * fac * dx{b}"]
@@ -426,21 +463,24 @@ def generate(plan: Plan) -> str:
     s.indent()
     for a in C:
         s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
-    s("hi = h[i]", "rhoi = rho[i]", "ci = cs[i]")
-    if plan.kernel_gradient_correction:
+    s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]")
+    # per-particle stress T_i of the momentum and energy sums: tau = sigma/rho^2, or tau M^-1 (KGC)
+    tname = "tc" if plan.kernel_gradient_correction else "tau"
+    if plan.strength:
         for a in C:
             for b in C:
-                s(f"tci{a}{b} = tc[i, {a}, {b}]")
-    elif plan.strength:
-        for a in C:
-            for b in C:
-                s(f"ti{a}{b} = tau[i, {a}, {b}]")
+                s(f"ti{a}{b} = {tname}[i, {a}, {b}]")
     else:
         s("ti = -p[i] / (rhoi * rhoi)")
     if plan.artificial_stress:
         for a in C:
             for b in C:
                 s(f"ri{a}{b} = R[i, {a}, {b}]")
+        # f_ij = W(r)/W(dp_ij): with dp_j == dp_i and h_j == h_i (lattice scenes) W(dp_ij) is the particle's own,
+        # bit for bit, so its reciprocal is computed once per particle
+        s("dpi = dp[i]", "iwdpi = 1.0 / kernel_w(dpi * ihi)")
+    if plan.balsara:
+        s("bali = bal[i]")
     for a in C:
         s(f"acc{a} = 0.0")
     s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
@@ -456,12 +496,16 @@ def generate(plan: Plan) -> str:
         for a in C:
             s(f"xs{a} = 0.0")
 
-    body = ["count += 1", "r = math.sqrt(r2)", "q = r / hij", "if q < qmin:", "    qmin = q"]
-    body += [f"fac = SIGMA * kernel_dwdq(q) / (hij ** {D + 1} * r) if r > 1e-12 * hij else 0.0"]
+    body = ["count += 1", "r = math.sqrt(r2)"] + _inverse_h(D + 1) + ["q = r * ihij", "if q < qmin:", "    qmin = q"]
+    body += [f"fac = SIGMA * kernel_dwdq(q) * ih{D + 1} / r if r > 1e-12 * hij else 0.0"]
     body += [f"gw{a} = fac * dx{a}" for a in C]
     body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
     body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
     body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "drho += vj_ * vgw"]
+    if plan.xsph:
+        body += ["irhob = 2.0 / (rhoi + rhoj)"]  # 1 / mean density, shared by AV and XSPH
+    if plan.artificial_stress or plan.xsph:
+        body += ["wq = kernel_w(q)"]  # W(q) once per pair for the artificial stress and XSPH
     if plan.artificial_viscosity:
         body += [
             "piij = 0.0",
@@ -470,46 +514,32 @@ def generate(plan: Plan) -> str:
             "    muij = hij * vr / (r2 + eta2 * hij * hij)",
         ]
         if plan.balsara:
-            body += ["    muij *= 0.5 * (bal[i] + bal[j])"]
+            body += ["    muij *= 0.5 * (bali + bal[j])"]
+        rho_bar = "* irhob" if plan.xsph else "/ (0.5 * (rhoi + rhoj))"
         body += [
-            "    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) / (0.5 * (rhoi + rhoj))",
+            f"    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}",
             "    if -muij > mu_max:",
             "        mu_max = -muij",
         ]
     else:
         body += ["piij = 0.0"]
-    if plan.kernel_gradient_correction:
-        # Bonet & Lok (1999): dv_i = sum m_j (T_i M_i^-1 + T_j M_j^-1) grad_i W + symmetric AV/AS terms;
-        # de_i = -sum m_j (T_i M_i^-1) : (v_ij grad_i W) - 1/2 sum m_j (AV/AS) : (v_ij grad_i W)
-        for a in C:
-            for b in C:
-                body += [f"A{a}{b} = 0.0"]
+    if plan.strength:
+        # dv_i = sum m_j (T_i + T_j + X_ij) grad_i W, X = f^n (R_i + R_j) - Pi_ij I (artificial stress and AV);
+        # own-stress energy form de_i = -sum m_j (T_i + X_ij/2) : (v_ij grad W) (conservative, and a particle's
+        # work term vanishes with its own stress, so e cannot be driven negative by a neighbour).
+        # T = tau = sigma/rho^2, or with corrected kernel gradients T = tau M^-1 (Bonet & Lok 1999).
         if plan.artificial_stress:
             body += _artificial_stress_factor()
             for a in C:
                 for b in C:
-                    body += [f"A{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])"]
-        for a in C:
-            body += [f"A{a}{a} -= piij"]
-        for a in C:
-            body += [f"acc{a} += mj * (" + " + ".join(f"(tci{a}{b} + tc[j, {a}, {b}] + A{a}{b}) * gw{b}" for b in C) + ")"]
-        body += ["de -= mj * (" + " + ".join(f"(tci{a}{b} + 0.5 * A{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
-    elif plan.strength:
-        for a in C:
-            for b in C:
-                body += [f"T{a}{b} = ti{a}{b} + tau[j, {a}, {b}]"]
-        if plan.artificial_stress:
-            body += _artificial_stress_factor()
+                    body += [f"X{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])" + (" - piij" if a == b else "")]
+        else:
             for a in C:
                 for b in C:
-                    body += [f"T{a}{b} += fn * (ri{a}{b} + R[j, {a}, {b}])"]
+                    body += [f"X{a}{b} = " + ("-piij" if a == b else "0.0")]
         for a in C:
-            body += [f"T{a}{a} -= piij"]
-        for a in C:
-            body += [f"acc{a} += mj * (" + " + ".join(f"T{a}{b} * gw{b}" for b in C) + ")"]
-        # own-stress energy form: de_i = -sum m_j (T_i + X_ij/2) : (v_ij grad W), X = AV + AS (conservative, and
-        # a particle's work term vanishes with its own stress, so e cannot be driven negative by a neighbour)
-        body += ["de -= mj * (" + " + ".join(f"0.5 * (T{a}{b} + ti{a}{b} - tau[j, {a}, {b}]) * vij{a} * gw{b}" for a in C for b in C) + ")"]
+            body += [f"acc{a} += mj * (" + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C) + ")"]
+        body += ["de -= mj * (" + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
     else:
         body += ["Tij = ti - p[j] / (rhoj * rhoj) - piij"]
         for a in C:
@@ -524,8 +554,8 @@ def generate(plan: Plan) -> str:
             for b in C:
                 body += [f"mc{a}{b} -= vj_ * dx{a} * gw{b}"]
     if plan.xsph:
-        body += [f"wq = SIGMA * kernel_w(q) / hij ** {D} * mj / (0.5 * (rhoi + rhoj))"]
-        body += [f"xs{a} -= wq * vij{a}" for a in C]
+        body += [f"wx = SIGMA * wq * ih{D} * mj * irhob"]
+        body += [f"xs{a} -= wx * vij{a}" for a in C]
     neighbour_loop(body)
 
     # epilogue for particle i
@@ -862,13 +892,39 @@ def generate(plan: Plan) -> str:
     return s.text()
 
 
+def _ipow(name: str, k: int) -> str:
+    """name**k as a product (k small)."""
+    return " * ".join([name] * k) if k > 0 else "1.0"
+
+
+def _inverse_h(kmax: int) -> list[str]:
+    """ihij = 1/hij (the particle's own 1/h when h_j == h_i: exact, no division) and ih2 .. ih<kmax>."""
+    lines = ["if hj == hi:", "    ihij = ihi", "else:", "    ihij = 1.0 / hij"]
+    if kmax >= 1:
+        lines.append("ih1 = ihij")
+    if kmax >= 2:
+        lines.append("ih2 = ihij * ihij")
+    if kmax >= 3:
+        lines.append("ih3 = ih2 * ihij")
+    if kmax >= 4:
+        lines.append("ih4 = ih2 * ih2")
+    return lines
+
+
 def _artificial_stress_factor() -> list[str]:
-    """f_ij^n = (W(r)/W(dp))^n with an integer n by repeated multiplication (a float pow per pair is slow)."""
+    """f_ij^n = (W(r)/W(dp_ij))^n, n integer: two squarings for n = 4 (every example), else repeated products."""
     return [
-        "fw = kernel_w(q) / kernel_w(0.5 * (dp[i] + dp[j]) / hij)",
-        "fn = fw",
-        "for _ in range(as_n - 1):",
-        "    fn *= fw",
+        "if dp[j] == dpi and hj == hi:",
+        "    fw = wq * iwdpi",
+        "else:",
+        "    fw = wq / kernel_w(0.5 * (dpi + dp[j]) * ihij)",
+        "if as_n == 4:",
+        "    fn = fw * fw",
+        "    fn *= fn",
+        "else:",
+        "    fn = fw",
+        "    for _ in range(as_n - 1):",
+        "        fn *= fw",
     ]
 
 
