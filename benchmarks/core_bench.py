@@ -3,6 +3,7 @@
     NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/core_bench.py            # everything below
     ... core_bench.py scaling --cases elastic:2 elastic:3 fracture:3 --sizes 1e4 3e4 1e5 3e5 1e6 --threads 1 2
     ... core_bench.py compile --cases elastic:2 fracture:3 rings
+    ... core_bench.py memory  --cases fracture:3 --sizes 1e6 --steps 2    # state B/particle and peak RSS only
     ... core_bench.py plot    --json benchmarks/results/core.json --png docs/img/performance_scaling.png
 
 Every (scene, dim, size, threads) measurement runs in its own process (NUMBA_NUM_THREADS and the
@@ -139,6 +140,7 @@ def measure(scene: str, dim: int, n: float, steps: int, phases: bool = True) -> 
     t0 = time.perf_counter()
     sim = runner.setup(sc)
     t_setup = time.perf_counter() - t0
+    rss_setup = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     a = sim.arrays
     t0 = time.perf_counter()
     sim.evaluate()
@@ -186,6 +188,7 @@ def measure(scene: str, dim: int, n: float, steps: int, phases: bool = True) -> 
         row["phases_cpu_seconds"] = dict(CPU_PHASES)
         ph = row["phases_seconds"]
         row["pair_pass_interactions_per_second"] = pairs / ph["pair_pass"]
+    row["peak_rss_after_setup_bytes"] = rss_setup
     row["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     row["peak_rss_bytes_per_particle"] = row["peak_rss_bytes"] / sim.n
     return row
@@ -385,11 +388,14 @@ def plot(rows: list[dict], png: Path):
     fig.savefig(png, dpi=110)
 
 
+DEFAULT_SIZES = [1e4, 3e4, 1e5, 3e5, 1e6]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", nargs="?", default="all", choices=["all", "scaling", "compile", "plot"])
+    ap.add_argument("mode", nargs="?", default="all", choices=["all", "scaling", "compile", "plot", "memory"])
     ap.add_argument("--cases", nargs="+", default=None, help="scene:dim (scaling) or plan cases (compile); rings = PySPH's rings")
-    ap.add_argument("--sizes", nargs="+", type=float, default=[1e4, 3e4, 1e5, 3e5, 1e6])
+    ap.add_argument("--sizes", nargs="+", type=float, default=DEFAULT_SIZES)
     ap.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     ap.add_argument("--layers", nargs="+", default=["workqueue"], help="NUMBA_THREADING_LAYER values to compare")
     ap.add_argument("--steps", type=int, default=0, help="steps to time (default: ~4 s of work, 1-3 steps at >= 5e5)")
@@ -397,11 +403,27 @@ def main():
     ap.add_argument("--json", type=Path, default=None, help="plot: read this results file")
     ap.add_argument("--png", type=Path, default=REPO / "docs" / "img" / "performance_scaling.png")
     ap.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    ap.add_argument("--no-phases", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--compile-child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         scene, dim, n, steps = args.child
-        print(json.dumps(measure(scene, int(dim), float(n), int(steps))))
+        print(json.dumps(measure(scene, int(dim), float(n), int(steps), phases=not args.no_phases)))
+        return
+    if args.mode == "memory":
+        # setup + compile/load + --steps steps (default 2), no phase timings: state bytes and peak RSS
+        for case in args.cases or ["fracture:3"]:
+            scene, dim = case.split(":")
+            for n in args.sizes if args.sizes != DEFAULT_SIZES else [1e6]:
+                row = _child(["--child", scene, dim, str(n), str(args.steps or 2), "--no-phases"], _env(1, args.layers[0]))
+                if row is None:
+                    continue
+                big = ", ".join(f"{k} {v:.0f}" for k, v in list(row["array_bytes_per_particle"].items())[:4])
+                print(f"memory {scene} {dim}D n={row['n']}: state {row['state_bytes_per_particle']:.0f} B/particle "
+                      f"({row['state_bytes_total'] / 1e9:.3f} GB; {big}), peak RSS after setup "
+                      f"{row['peak_rss_after_setup_bytes'] / 1e9:.3f} GB, peak RSS {row['peak_rss_bytes'] / 1e9:.3f} GB "
+                      f"({row['peak_rss_bytes'] / 2**20:.0f} MiB) after {row['steps']} steps", flush=True)
+                print(json.dumps(row))
         return
     if args.compile_child:
         print(json.dumps(compile_child(args.compile_child)))

@@ -105,3 +105,20 @@ def test_nakamura_target_thresholds():
     assert eps_min == pytest.approx(2.41e-4, rel=3e-3)
     assert eps_max == pytest.approx(1.65e-3, rel=3e-3)
     assert youngs_modulus(26.7e9, 22.7e9) * eps_min == pytest.approx(12.8e6, rel=5e-3)
+
+
+@pytest.mark.parametrize("cap", [None, 4])
+def test_streaming_dealer_gives_the_one_piece_table(monkeypatch, cap):
+    """Blocks of a few hundred flaws (replayed from the saved generator state) give the table of
+    deal_flaws bit for bit: the same thresholds, counts, width and dropped count."""
+    import sphcore.fracture.flaws as flaws
+
+    monkeypatch.setattr(flaws, "BLOCK", 333)
+    bodies = [(np.arange(0, 1500), 1.0e-4, K_BASALT, M_BASALT), (np.arange(2000, 2003), 1.0, 1.0, 1.0),
+              (np.arange(2500, 4000), 2.0e-4, 4e35, 9.0)]
+    for seed in (0, 5):
+        a = flaws.make_flaw_table(bodies, 4000, 3, seed=seed, max_per_particle=cap)
+        b = flaws.make_flaw_table_reference(bodies, 4000, 3, seed=seed, max_per_particle=cap)
+        assert np.array_equal(a.thresholds, b.thresholds) and np.array_equal(a.n_flaws, b.n_flaws)
+        assert (a.n_max, a.capped) == (b.n_max, b.capped)
+        assert (a.capped > 0) == (cap is not None)

@@ -154,3 +154,19 @@ def test_cell_count_is_order_n_for_a_collinear_cloud(dim):
     x[:, 0] = rng.uniform(0.0, 1e6, n)
     lo, size, ncell = grid_for(x, 1e-3, 0.0, 0.0)
     assert int(np.prod(ncell)) <= 2**dim * (4 * n + 64), ncell
+
+
+def test_in_place_reorder_equals_a_gather():
+    """Simulation.reorder permutes every per-particle array in place; the result is arr[order]."""
+    from sphcore.neighbours import build_cells as bc
+    from sphcore.runner import _cycles, _permute_rows
+
+    rng = np.random.default_rng(4)
+    x = rng.random((5000, 3))
+    lo, size, nc = grid_for(x, 0.05, 0.0, 0.0)
+    _, order, _ = bc(x, lo, size, nc)
+    seq, first = _cycles(order)
+    for arr in (rng.random((5000, 3)), rng.random(5000), rng.integers(0, 9, 5000), rng.random((5000, 3, 3)), rng.random(5000) > 0.5):
+        want = arr[order]
+        _permute_rows(arr.reshape(5000, -1), seq, first)
+        assert np.array_equal(arr, want)

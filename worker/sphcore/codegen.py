@@ -687,10 +687,15 @@ def generate(plan: Plan) -> str:
     s("@njit(parallel=True, cache=True)")
     s(f"def stage({state_args}, c_start, c_new):")
     s.indent()
-    s("# y = y0 + c_start * f(y0) + c_new * f(current)")
+    s("# y = y0 + c_start * f(y0) + c_new * f(current), one loop (an array expression would allocate y-sized temporaries)")
+    ranks = {"x": 1, "v": 1, "S": 2}
+    s("for i in prange(x.shape[0]):")
+    s.indent()
     for y, y0, f, f0 in evolved:
-        s(f"{y}[:] = {y0} + c_start * {f0} + c_new * {f}")
-    s.dedent()
+        idx = {0: ["i"], 1: [f"i, {a}" for a in C], 2: [f"i, {a}, {b}" for a in C for b in C]}[ranks.get(y, 0)]
+        for k in idx:
+            s(f"{y}[{k}] = {y0}[{k}] + c_start * {f0}[{k}] + c_new * {f}[{k}]")
+    s.dedent(2)
     s("")
 
     s("@njit(parallel=True, cache=True)")

@@ -141,7 +141,11 @@ class Simulation:
         return steps, code, bad
 
     def reorder(self):
-        """Sort particles by cell (cache locality): permutes every per-particle array."""
+        """Sort particles by cell (cache locality): permutes every per-particle array of the plan in place.
+
+        In place (cycle by cycle, one row of scratch) rather than ``arr[order]``: a copy would hold the
+        largest array twice (the 1e6-particle flaw table: +280 MB of peak).
+        """
         from .neighbours import build_cells, grid_for
 
         a = self.arrays
@@ -149,8 +153,21 @@ class Simulation:
         lo, size, ncell = grid_for(a["x"], KERNELS[self.plan.kernel].support * hmax, *a["prm"][[P["periodic_lo"], P["periodic_hi"]]])
         _, order, _ = build_cells(a["x"], lo, size, ncell)
         n = self.n
-        for k, arr in a.items():
-            if isinstance(arr, np.ndarray) and arr.ndim >= 1 and arr.shape[0] == n and not k.startswith("mat_"):
+        seq, first = _cycles(order)
+        permuted = set()
+        for k in _state_arrays(self.plan):
+            arr = a[k]
+            if arr.shape[0] != n:
+                raise ValueError(f"per-particle array {k!r} has {arr.shape[0]} rows, not {n}")
+            addr = arr.__array_interface__["data"][0]
+            if addr in permuted:  # the same buffer under two names: permute it once
+                continue
+            if arr.size == 0:
+                continue
+            if arr.flags.c_contiguous:
+                _permute_rows(arr.reshape(n, arr.size // n), seq, first)
+                permuted.add(addr)
+            else:
                 a[k] = np.ascontiguousarray(arr[order])
         self.pid = self.pid[order]
 
@@ -179,6 +196,54 @@ class Simulation:
         if name == "damage_root":
             return a["dmg"][inv]
         return a[src[name]][inv]
+
+
+@numba.njit(cache=True)
+def _cycles(order):
+    """The permutation k <- order[k] as its cycles: positions in cycle order (``seq``), ``first`` marking
+    each cycle's start.  The pointer chase is paid once; applying it to an array is then a stream of
+    independent loads and stores."""
+    n = order.size
+    seq = np.empty(n, dtype=np.int64)
+    first = np.zeros(n, dtype=np.bool_)
+    done = np.zeros(n, dtype=np.bool_)
+    p = 0
+    for s in range(n):
+        if done[s]:
+            continue
+        first[p] = True
+        k = s
+        while not done[k]:
+            done[k] = True
+            seq[p] = k
+            p += 1
+            k = order[k]
+    return seq, first
+
+
+@numba.njit(cache=True)
+def _permute_rows(a, seq, first):
+    """a[k] <- a[order[k]] for every row k, in place, along the cycles from ``_cycles(order)``."""
+    n, w = a.shape
+    tmp = np.empty(w, dtype=a.dtype)
+    p = 0
+    while p < n:
+        q = p + 1
+        while q < n and not first[q]:
+            q += 1
+        if q - p > 1:
+            k0 = seq[p]
+            for c in range(w):
+                tmp[c] = a[k0, c]
+            for r in range(p, q - 1):
+                dst = seq[r]
+                src = seq[r + 1]
+                for c in range(w):
+                    a[dst, c] = a[src, c]
+            k1 = seq[q - 1]
+            for c in range(w):
+                a[k1, c] = tmp[c]
+        p = q
 
 
 def _materials(sc: Scenario, names: list[str]) -> dict[str, np.ndarray]:
@@ -287,6 +352,7 @@ def setup(sc: Scenario) -> Simulation:
         table = make_flaw_table(bodies, n, D, sc.seed)
         a["flaws"] = np.ascontiguousarray(table.thresholds)
         a["n_flaws"] = table.n_flaws.astype(np.int64)
+        del table, bodies
         a["n_act"] = np.zeros(n, dtype=np.int64)
         for k in ("dmg", "ddmgdt", "dmg0", "f_ddmgdt"):
             a[k] = z1()
@@ -299,6 +365,7 @@ def setup(sc: Scenario) -> Simulation:
         a["kin"], a["kin_v"], a["kin_c"], a["kin_w"] = ps.kin, ps.kin_v, ps.kin_c, ps.kin_w
     a.update(_materials(sc, ps.material_names))
     a["prm"] = _parameters(sc, ps.x, ps.h)
+    del ps  # the particle set's own arrays (body ids, unused kinematic/damage columns) go before the sort
     if plan.walls:
         a["wall_p"] = np.array([w.point for w in sc.boundaries.walls], float)
         nrm = np.array([w.normal for w in sc.boundaries.walls], float)

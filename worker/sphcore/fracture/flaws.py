@@ -102,6 +102,31 @@ def _rank_on_owner(owner: np.ndarray, n_owners: int) -> np.ndarray:
     return slot
 
 
+#: flaws drawn per block by the streaming dealer (32 MB of int64/float64 temporaries at most)
+BLOCK = 1 << 20
+
+
+@njit(cache=True)
+def _count_block(owner, received):
+    for f in range(owner.size):
+        received[owner[f]] += 1
+
+
+@njit(cache=True)
+def _fill_block(table, seen, body_index, owner, thresholds, cap):
+    """Write one block of flaws (j order) into their owners' rows; returns the number dropped by ``cap``."""
+    dropped = 0
+    for f in range(owner.size):
+        o = owner[f]
+        k = seen[o]
+        seen[o] = k + 1
+        if k < cap:
+            table[body_index[o], k] = thresholds[f]
+        else:
+            dropped += 1
+    return dropped
+
+
 def make_flaw_table(
     bodies: list[tuple[np.ndarray, float, float, float]],
     n_particles: int,
@@ -114,6 +139,11 @@ def make_flaw_table(
     ``bodies``: one ``(particle indices, V [m^dim], k [m^-dim], m)`` per body with flaws; the
     index sets must be disjoint. Bodies are dealt in list order from one ``PCG64(seed)`` stream,
     so a seed gives one table (no threads involved).
+
+    The table is the one ``deal_flaws`` gives, bit for bit, but dealt in two streaming passes of
+    ``BLOCK`` flaws so that no N ln N-sized temporary exists: pass 1 draws the owners and counts
+    them (row widths, empty particles), pass 2 replays the same draws from the saved generator
+    state and writes each flaw straight into its row. Memory: the table plus O(N + BLOCK).
     """
     if dim not in (1, 2, 3):
         raise ValueError(f"dim must be 1, 2 or 3, got {dim}")
@@ -121,7 +151,7 @@ def make_flaw_table(
         raise ValueError("max_per_particle must be >= 1")
     rng = np.random.Generator(np.random.PCG64(seed))
     owned = np.zeros(n_particles, dtype=bool)
-    dealt = []
+    checked = []
     for index, volume, k, m in bodies:
         index = np.asarray(index, dtype=np.int64)
         if index.size and (index.min() < 0 or index.max() >= n_particles):
@@ -131,8 +161,60 @@ def make_flaw_table(
         if not (volume > 0.0 and k > 0.0 and m > 0.0):
             raise ValueError("body measure V, Weibull k and m must be positive")
         owned[index] = True
-        dealt.append(deal_flaws(index, volume, k, m, n_particles, rng, max_per_particle))
+        checked.append((index, volume, k, m))
+    del owned
 
+    # pass 1: counts per particle and the empty particles' order (the draws are replayed in pass 2)
+    n_flaws = np.zeros(n_particles, dtype=np.int32)
+    plans = []
+    for index, volume, k, m in checked:
+        n_body = index.size
+        if n_body == 0:
+            continue
+        n_random = int(n_body * np.log(n_body))
+        state = rng.bit_generator.state
+        received = np.zeros(n_body, dtype=np.int64)
+        for f0 in range(0, n_random, BLOCK):
+            _count_block(rng.integers(0, n_body, size=min(BLOCK, n_random - f0), dtype=np.int64), received)
+        empty_particles = np.flatnonzero(received == 0)
+        empty_particles = empty_particles[rng.permutation(empty_particles.size)]
+        received[empty_particles] = 1
+        if max_per_particle is not None:
+            np.minimum(received, max_per_particle, out=received)
+        n_flaws[index] = received.astype(np.int32)
+        plans.append((index, volume, k, m, n_random, state, empty_particles))
+        del received
+    n_max = int(n_flaws.max()) if n_particles else 0
+
+    # pass 2: replay the draws into the table (rows fill in j order, so they are sorted)
+    table = np.full((n_particles, n_max), np.inf)
+    cap = max_per_particle if max_per_particle is not None else n_max + 1
+    dropped = 0
+    after = rng.bit_generator.state
+    for index, volume, k, m, n_random, state, empty_particles in plans:
+        rng.bit_generator.state = state
+        seen = np.zeros(index.size, dtype=np.int64)
+        for f0 in range(0, n_random, BLOCK):
+            owner = rng.integers(0, index.size, size=min(BLOCK, n_random - f0), dtype=np.int64)
+            j = np.arange(f0 + 1, f0 + owner.size + 1, dtype=np.float64)
+            dropped += _fill_block(table, seen, index, owner, weibull_threshold(j, volume, k, m), cap)
+        j = np.arange(n_random + 1, n_random + empty_particles.size + 1, dtype=np.float64)
+        dropped += _fill_block(table, seen, index, empty_particles, weibull_threshold(j, volume, k, m), cap)
+    rng.bit_generator.state = after
+    return FlawTable(table, n_flaws, n_max, dropped)
+
+
+def make_flaw_table_reference(
+    bodies: list[tuple[np.ndarray, float, float, float]],
+    n_particles: int,
+    dim: int,
+    seed: int,
+    max_per_particle: int | None = None,
+) -> FlawTable:
+    """The table from ``deal_flaws`` in one piece (holds all N ln N flaws at once; tests compare with it)."""
+    rng = np.random.Generator(np.random.PCG64(seed))
+    dealt = [deal_flaws(np.asarray(index, dtype=np.int64), volume, k, m, n_particles, rng, max_per_particle)
+             for index, volume, k, m in bodies]
     n_flaws = np.zeros(n_particles, dtype=np.int32)
     for _, _, _, counts, _ in dealt:
         n_flaws += counts.astype(np.int32)
