@@ -448,144 +448,147 @@ def generate(plan: Plan) -> str:
         s.dedent(2)
         s("")
 
-    # ---------------- main pass: continuity, momentum, energy, velocity gradient, XSPH ---------
-    s("@njit(parallel=True, cache=True, fastmath=PAIR_FASTMATH)")
-    s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
-    s.indent()
-    s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]")
-    if plan.artificial_viscosity:
-        s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
-    if plan.artificial_stress:
-        s("as_n = int(prm[P_AS_N])")
-    if plan.xsph:
-        s("xsph_eps = prm[P_XSPH_EPS]")
-    s("for i in prange(n):")
-    s.indent()
-    for a in C:
-        s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
-    s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]")
-    # per-particle stress T_i of the momentum and energy sums: tau = sigma/rho^2, or tau M^-1 (KGC)
-    tname = "tc" if plan.kernel_gradient_correction else "tau"
-    if plan.strength:
-        for a in C:
-            for b in C:
-                s(f"ti{a}{b} = {tname}[i, {a}, {b}]")
+    if symmetric_pairs(plan):
+        _emit_symmetric_pair_pass(s, plan, state_args, mat_args, grid_args)
     else:
-        s("ti = -p[i] / (rhoi * rhoi)")
-    if plan.artificial_stress:
-        for a in C:
-            for b in C:
-                s(f"ri{a}{b} = R[i, {a}, {b}]")
-        # f_ij = W(r)/W(dp_ij): with dp_j == dp_i and h_j == h_i (lattice scenes) W(dp_ij) is the particle's own,
-        # bit for bit, so its reciprocal is computed once per particle
-        s("dpi = dp[i]", "iwdpi = 1.0 / kernel_w(dpi * ihi)")
-    if plan.balsara:
-        s("bali = bal[i]")
-    for a in C:
-        s(f"acc{a} = 0.0")
-    s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
-    if plan.needs_velocity_gradient:
-        for a in C:
-            for b in C:
-                s(f"l{a}{b} = 0.0")
-    if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
-        for a in C:
-            for b in C:
-                s(f"mc{a}{b} = 0.0")
-    if plan.xsph:
-        for a in C:
-            s(f"xs{a} = 0.0")
-
-    body = ["count += 1", "r = math.sqrt(r2)"] + _inverse_h(D + 1) + ["q = r * ihij", "if q < qmin:", "    qmin = q"]
-    body += [f"fac = SIGMA * kernel_dwdq(q) * ih{D + 1} / r if r > 1e-12 * hij else 0.0"]
-    body += [f"gw{a} = fac * dx{a}" for a in C]
-    body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
-    body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
-    body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "drho += vj_ * vgw"]
-    if plan.xsph:
-        body += ["irhob = 2.0 / (rhoi + rhoj)"]  # 1 / mean density, shared by AV and XSPH
-    if plan.artificial_stress or plan.xsph:
-        body += ["wq = kernel_w(q)"]  # W(q) once per pair for the artificial stress and XSPH
-    if plan.artificial_viscosity:
-        body += [
-            "piij = 0.0",
-            "vr = " + " + ".join(f"vij{a} * dx{a}" for a in C),
-            "if vr < 0.0:",
-            "    muij = hij * vr / (r2 + eta2 * hij * hij)",
-        ]
-        if plan.balsara:
-            body += ["    muij *= 0.5 * (bali + bal[j])"]
-        rho_bar = "* irhob" if plan.xsph else "/ (0.5 * (rhoi + rhoj))"
-        body += [
-            f"    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}",
-            "    if -muij > mu_max:",
-            "        mu_max = -muij",
-        ]
-    else:
-        body += ["piij = 0.0"]
-    if plan.strength:
-        # dv_i = sum m_j (T_i + T_j + X_ij) grad_i W, X = f^n (R_i + R_j) - Pi_ij I (artificial stress and AV);
-        # own-stress energy form de_i = -sum m_j (T_i + X_ij/2) : (v_ij grad W) (conservative, and a particle's
-        # work term vanishes with its own stress, so e cannot be driven negative by a neighbour).
-        # T = tau = sigma/rho^2, or with corrected kernel gradients T = tau M^-1 (Bonet & Lok 1999).
+        # ---------------- main pass: continuity, momentum, energy, velocity gradient, XSPH ---------
+        s("@njit(parallel=True, cache=True, fastmath=PAIR_FASTMATH)")
+        s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
+        s.indent()
+        s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]")
+        if plan.artificial_viscosity:
+            s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
         if plan.artificial_stress:
-            body += _artificial_stress_factor()
+            s("as_n = int(prm[P_AS_N])")
+        if plan.xsph:
+            s("xsph_eps = prm[P_XSPH_EPS]")
+        s("for i in prange(n):")
+        s.indent()
+        for a in C:
+            s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
+        s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]")
+        # per-particle stress T_i of the momentum and energy sums: tau = sigma/rho^2, or tau M^-1 (KGC)
+        tname = "tc" if plan.kernel_gradient_correction else "tau"
+        if plan.strength:
             for a in C:
                 for b in C:
-                    body += [f"X{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])" + (" - piij" if a == b else "")]
+                    s(f"ti{a}{b} = {tname}[i, {a}, {b}]")
         else:
+            s("ti = -p[i] / (rhoi * rhoi)")
+        if plan.artificial_stress:
             for a in C:
                 for b in C:
-                    body += [f"X{a}{b} = " + ("-piij" if a == b else "0.0")]
+                    s(f"ri{a}{b} = R[i, {a}, {b}]")
+            # f_ij = W(r)/W(dp_ij): with dp_j == dp_i and h_j == h_i (lattice scenes) W(dp_ij) is the particle's own,
+            # bit for bit, so its reciprocal is computed once per particle
+            s("dpi = dp[i]", "iwdpi = 1.0 / kernel_w(dpi * ihi)")
+        if plan.balsara:
+            s("bali = bal[i]")
         for a in C:
-            body += [f"acc{a} += mj * (" + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C) + ")"]
-        body += ["de -= mj * (" + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
-    else:
-        body += ["Tij = ti - p[j] / (rhoj * rhoj) - piij"]
-        for a in C:
-            body += [f"acc{a} += mj * Tij * gw{a}"]
-        body += ["de -= mj * (ti - 0.5 * piij) * vgw"]
-    if plan.needs_velocity_gradient:
-        for a in C:
-            for b in C:
-                body += [f"l{a}{b} -= vj_ * vij{a} * gw{b}"]
-    if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
-        for a in C:
-            for b in C:
-                body += [f"mc{a}{b} -= vj_ * dx{a} * gw{b}"]
-    if plan.xsph:
-        body += [f"wx = SIGMA * wq * ih{D} * mj * irhob"]
-        body += [f"xs{a} -= wx * vij{a}" for a in C]
-    neighbour_loop(body)
+            s(f"acc{a} = 0.0")
+        s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
+        if plan.needs_velocity_gradient:
+            for a in C:
+                for b in C:
+                    s(f"l{a}{b} = 0.0")
+        if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
+            for a in C:
+                for b in C:
+                    s(f"mc{a}{b} = 0.0")
+        if plan.xsph:
+            for a in C:
+                s(f"xs{a} = 0.0")
 
-    # epilogue for particle i
-    g = [f"prm[P_G{a}]" for a in C] if plan.gravity else ["0.0"] * D
-    for a in C:
-        s(f"dvdt[i, {a}] = acc{a}" + (f" + {g[a]}" if plan.gravity else ""))
-        s(f"dxdt[i, {a}] = vi{a}" + (f" + xsph_eps * xs{a}" if plan.xsph else ""))
-    s("drhodt[i] = rhoi * drho", "dedt[i] = de", "nnb[i] = count", "rmin[i] = qmin", "mumax[i] = mu_max")
-    if plan.variable_h:
-        # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
-        s(f"dhdt[i] = -hi * drho / {D}.0")
-    if plan.needs_velocity_gradient and plan.strength:
-        if plan.kernel_gradient_correction:
+        body = ["count += 1", "r = math.sqrt(r2)"] + _inverse_h(D + 1) + ["q = r * ihij", "if q < qmin:", "    qmin = q"]
+        body += [f"fac = SIGMA * kernel_dwdq(q) * ih{D + 1} / r if r > 1e-12 * hij else 0.0"]
+        body += [f"gw{a} = fac * dx{a}" for a in C]
+        body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
+        body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
+        body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "drho += vj_ * vgw"]
+        if plan.xsph:
+            body += ["irhob = 2.0 / (rhoi + rhoj)"]  # 1 / mean density, shared by AV and XSPH
+        if plan.artificial_stress or plan.xsph:
+            body += ["wq = kernel_w(q)"]  # W(q) once per pair for the artificial stress and XSPH
+        if plan.artificial_viscosity:
+            body += [
+                "piij = 0.0",
+                "vr = " + " + ".join(f"vij{a} * dx{a}" for a in C),
+                "if vr < 0.0:",
+                "    muij = hij * vr / (r2 + eta2 * hij * hij)",
+            ]
+            if plan.balsara:
+                body += ["    muij *= 0.5 * (bali + bal[j])"]
+            rho_bar = "* irhob" if plan.xsph else "/ (0.5 * (rhoi + rhoj))"
+            body += [
+                f"    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}",
+                "    if -muij > mu_max:",
+                "        mu_max = -muij",
+            ]
+        else:
+            body += ["piij = 0.0"]
+        if plan.strength:
+            # dv_i = sum m_j (T_i + T_j + X_ij) grad_i W, X = f^n (R_i + R_j) - Pi_ij I (artificial stress and AV);
+            # own-stress energy form de_i = -sum m_j (T_i + X_ij/2) : (v_ij grad W) (conservative, and a particle's
+            # work term vanishes with its own stress, so e cannot be driven negative by a neighbour).
+            # T = tau = sigma/rho^2, or with corrected kernel gradients T = tau M^-1 (Bonet & Lok 1999).
+            if plan.artificial_stress:
+                body += _artificial_stress_factor()
+                for a in C:
+                    for b in C:
+                        body += [f"X{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])" + (" - piij" if a == b else "")]
+            else:
+                for a in C:
+                    for b in C:
+                        body += [f"X{a}{b} = " + ("-piij" if a == b else "0.0")]
+            for a in C:
+                body += [f"acc{a} += mj * (" + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C) + ")"]
+            body += ["de -= mj * (" + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
+        else:
+            body += ["Tij = ti - p[j] / (rhoj * rhoj) - piij"]
+            for a in C:
+                body += [f"acc{a} += mj * Tij * gw{a}"]
+            body += ["de -= mj * (ti - 0.5 * piij) * vgw"]
+        if plan.needs_velocity_gradient:
             for a in C:
                 for b in C:
-                    s(f"a{a}{b} = " + " + ".join(f"l{a}{c} * kgc[i, {c}, {b}]" for c in C))
+                    body += [f"l{a}{b} -= vj_ * vij{a} * gw{b}"]
+        if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
             for a in C:
                 for b in C:
-                    s(f"l{a}{b} = a{a}{b}")
-        elif plan.velocity_gradient_correction:
-            _emit_corrected_gradient(s, D)
+                    body += [f"mc{a}{b} -= vj_ * dx{a} * gw{b}"]
+        if plan.xsph:
+            body += [f"wx = SIGMA * wq * ih{D} * mj * irhob"]
+            body += [f"xs{a} -= wx * vij{a}" for a in C]
+        neighbour_loop(body)
+
+        # epilogue for particle i
+        g = [f"prm[P_G{a}]" for a in C] if plan.gravity else ["0.0"] * D
         for a in C:
-            for b in C:
-                s(f"gradv[i, {a}, {b}] = l{a}{b}")
-    if plan.kinematic:
-        s("if kin[i]:")
-        for a in C:
-            s(f"    dvdt[i, {a}] = 0.0")
-    s.dedent(2)
-    s("")
+            s(f"dvdt[i, {a}] = acc{a}" + (f" + {g[a]}" if plan.gravity else ""))
+            s(f"dxdt[i, {a}] = vi{a}" + (f" + xsph_eps * xs{a}" if plan.xsph else ""))
+        s("drhodt[i] = rhoi * drho", "dedt[i] = de", "nnb[i] = count", "rmin[i] = qmin", "mumax[i] = mu_max")
+        if plan.variable_h:
+            # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
+            s(f"dhdt[i] = -hi * drho / {D}.0")
+        if plan.needs_velocity_gradient and plan.strength:
+            if plan.kernel_gradient_correction:
+                for a in C:
+                    for b in C:
+                        s(f"a{a}{b} = " + " + ".join(f"l{a}{c} * kgc[i, {c}, {b}]" for c in C))
+                for a in C:
+                    for b in C:
+                        s(f"l{a}{b} = a{a}{b}")
+            elif plan.velocity_gradient_correction:
+                _emit_corrected_gradient(s, D)
+            for a in C:
+                for b in C:
+                    s(f"gradv[i, {a}, {b}] = l{a}{b}")
+        if plan.kinematic:
+            s("if kin[i]:")
+            for a in C:
+                s(f"    dvdt[i, {a}] = 0.0")
+        s.dedent(2)
+        s("")
 
     # ---------------- stress rate (Hooke + Jaumann) ------------------------------------------
     if plan.strength:
@@ -895,6 +898,226 @@ def generate(plan: Plan) -> str:
     s(f"    rhs(t, {state_args}, {mat_args}, prm)")
     s(f"    return time_step({state_args}, {mat_args}, prm)")
     return s.text()
+
+
+def symmetric_pairs(plan: Plan) -> bool:
+    """Whether the plan's pair pass visits each pair once (Newton's third law, cell-slab colouring).
+
+    Not for the corrected gradients (the correction matrix M_i would need its own scatter array) nor for a
+    periodic x (the half stencil would wrap); those plans keep the full-list gather pass.
+    """
+    return not plan.velocity_gradient_correction and not plan.periodic
+
+
+def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: str, grid_args: str):
+    """The pair pass with each pair evaluated once and its antisymmetric parts scattered to both particles.
+
+    Particle i (cell c) takes the pairs with j later in the same cell-row range (j after i in the sorted
+    order, up to the end of cell c0 + 1) and in the forward rows (c1 + 1 in 2D; (c1 + 1, c2) and
+    (c1 - 1 .. c1 + 1, c2 + 1) in 3D): every unordered pair once.  Writes to j reach the cells of i's slab
+    (the cells with i's last coordinate) and of the next slab only, so the slabs of one parity run in
+    parallel without races: even slabs, then odd slabs.  The contributions to a particle arrive in an order
+    that does not depend on the thread count, so the result is the same for any number of threads.
+    """
+    D = plan.dim
+    C = range(D)
+    tname = "tau"
+    s("@njit(parallel=True, cache=True, fastmath=PAIR_FASTMATH)")
+    s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
+    s.indent()
+    s("n = x.shape[0]")
+    if plan.artificial_viscosity:
+        s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
+    if plan.artificial_stress:
+        s("as_n = int(prm[P_AS_N])")
+    if plan.xsph:
+        s("xsph_eps = prm[P_XSPH_EPS]")
+    # accumulators: dvdt, drhodt (sum V_j v_ij . grad W), dedt, nnb, rmin, mumax, gradv, dxdt (XSPH sum)
+    s("for i in prange(n):")
+    s.indent()
+    for a in C:
+        s(f"dvdt[i, {a}] = 0.0")
+        if plan.xsph:
+            s(f"dxdt[i, {a}] = 0.0")
+    s("drhodt[i] = 0.0", "dedt[i] = 0.0", "nnb[i] = 0", "rmin[i] = 1e300", "mumax[i] = 0.0")
+    if plan.strength:  # gradv exists with strength only
+        for a in C:
+            for b in C:
+                s(f"gradv[i, {a}, {b}] = 0.0")
+    s.dedent()
+    last = D - 1
+    cps = {1: "1", 2: "ncell[0]", 3: "ncell[0] * ncell[1]"}[D]
+    s(f"nslab = ncell[{last}]", f"cps = {cps}")
+    s("for colour in range(2):")
+    s.indent()
+    s("for ts in prange((nslab - colour + 1) // 2):")
+    s.indent()
+    s("sl = 2 * ts + colour")
+    s("for c in range(sl * cps, (sl + 1) * cps):")
+    s.indent()
+    s("if start[c] == start[c + 1]:", "    continue")
+    s("rem = c")
+    for a in C:
+        s(f"ci{a} = rem % ncell[{a}]", f"rem //= ncell[{a}]")
+    s("rowc = c - ci0")
+    s("xa0 = ci0 - 1 if ci0 > 0 else 0", "xb0 = ci0 + 2 if ci0 + 2 <= ncell[0] else ncell[0]")
+    s("for ki in range(start[c], start[c + 1]):")
+    s.indent()
+    s("i = order[ki]")
+    for a in C:
+        s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
+    s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]", "mi = m[i]", "vi_ = mi / rhoi")
+    if plan.strength:
+        for a in C:
+            for b in C:
+                s(f"ti{a}{b} = {tname}[i, {a}, {b}]")
+    else:
+        s("ti = -p[i] / (rhoi * rhoi)")
+    if plan.artificial_stress:
+        for a in C:
+            for b in C:
+                s(f"ri{a}{b} = R[i, {a}, {b}]")
+        s("dpi = dp[i]", "iwdpi = 1.0 / kernel_w(dpi * ihi)")
+    if plan.balsara:
+        s("bali = bal[i]")
+    for a in C:
+        s(f"acc{a} = 0.0")
+    s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
+    if plan.strength:  # gradv exists with strength only
+        for a in C:
+            for b in C:
+                s(f"l{a}{b} = 0.0")
+    if plan.xsph:
+        for a in C:
+            s(f"xs{a} = 0.0")
+    nseg = {1: 1, 2: 2, 3: 5}[D]
+    if D == 1:  # one segment: the rest of i's row
+        s("ka = ki + 1", "kb = start[xb0]")
+        s("if True:")
+        s.indent()
+    else:
+        s(f"for sg in range({nseg}):")
+        s.indent()
+        s("if sg == 0:", "    ka = ki + 1", "    kb = start[rowc + xb0]")
+    if D >= 2:
+        s("else:")
+        s.indent()
+        if D == 2:
+            s("if ci1 + 1 >= ncell[1]:", "    break", "r_ = rowc + ncell[0]")
+        else:
+            s("if sg == 1:", "    o1 = 1", "    o2 = 0", "else:", "    o1 = sg - 3", "    o2 = 1")
+            s("c1 = ci1 + o1", "c2 = ci2 + o2")
+            s("if c1 < 0 or c1 >= ncell[1] or c2 >= ncell[2]:", "    continue")
+            s("r_ = ncell[0] * (c1 + ncell[1] * c2)")
+        s("ka = start[r_ + xa0]", "kb = start[r_ + xb0]")
+        s.dedent()
+    s("for kk in range(ka, kb):")
+    s.indent()
+    s("j = order[kk]")
+    for a in C:
+        s(f"dx{a} = xi{a} - x[j, {a}]")
+    s("r2 = " + " + ".join(f"dx{a} * dx{a}" for a in C))
+    s("hj = h[j]", "hij = 0.5 * (hi + hj)", "if r2 >= SUPPORT * SUPPORT * hij * hij:", "    continue")
+    body = ["count += 1", "nnb[j] += 1", "r = math.sqrt(r2)"] + _inverse_h(D + 1) + ["q = r * ihij"]
+    body += ["if q < qmin:", "    qmin = q", "if q < rmin[j]:", "    rmin[j] = q"]
+    body += [f"fac = SIGMA * kernel_dwdq(q) * ih{D + 1} / r if r > 1e-12 * hij else 0.0"]
+    body += [f"gw{a} = fac * dx{a}" for a in C]
+    body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
+    body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
+    body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "drho += vj_ * vgw", "drhodt[j] += vi_ * vgw"]
+    if plan.xsph:
+        body += ["irhob = 2.0 / (rhoi + rhoj)"]
+    if plan.artificial_stress or plan.xsph:
+        body += ["wq = kernel_w(q)"]
+    if plan.artificial_viscosity:
+        body += [
+            "piij = 0.0",
+            "vr = " + " + ".join(f"vij{a} * dx{a}" for a in C),
+            "if vr < 0.0:",
+            "    muij = hij * vr / (r2 + eta2 * hij * hij)",
+        ]
+        if plan.balsara:
+            body += ["    muij *= 0.5 * (bali + bal[j])"]
+        rho_bar = "* irhob" if plan.xsph else "/ (0.5 * (rhoi + rhoj))"
+        body += [
+            f"    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}",
+            "    if -muij > mu_max:",
+            "        mu_max = -muij",
+            "    if -muij > mumax[j]:",
+            "        mumax[j] = -muij",
+        ]
+    else:
+        body += ["piij = 0.0"]
+    if plan.strength:
+        if plan.artificial_stress:
+            body += _artificial_stress_factor()
+            for a in C:
+                for b in C:
+                    body += [f"X{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])" + (" - piij" if a == b else "")]
+        else:
+            for a in C:
+                for b in C:
+                    body += [f"X{a}{b} = " + ("-piij" if a == b else "0.0")]
+        for a in C:
+            for b in C:
+                body += [f"tj{a}{b} = {tname}[j, {a}, {b}]"]
+        for a in C:
+            body += [f"F{a} = " + " + ".join(f"(ti{a}{b} + tj{a}{b} + X{a}{b}) * gw{b}" for b in C)]
+            body += [f"acc{a} += mj * F{a}", f"dvdt[j, {a}] -= mi * F{a}"]
+        for a in C:
+            for b in C:
+                body += [f"G{a}{b} = vij{a} * gw{b}"]
+        body += ["xg = " + " + ".join(f"X{a}{b} * G{a}{b}" for a in C for b in C)]
+        body += ["de -= mj * (" + " + ".join(f"ti{a}{b} * G{a}{b}" for a in C for b in C) + " + 0.5 * xg)"]
+        body += ["dedt[j] -= mi * (" + " + ".join(f"tj{a}{b} * G{a}{b}" for a in C for b in C) + " + 0.5 * xg)"]
+    else:
+        body += ["tj = -p[j] / (rhoj * rhoj)", "Tij = ti + tj - piij"]
+        for a in C:
+            body += [f"acc{a} += mj * Tij * gw{a}", f"dvdt[j, {a}] -= mi * Tij * gw{a}"]
+        body += ["de -= mj * (ti - 0.5 * piij) * vgw", "dedt[j] -= mi * (tj - 0.5 * piij) * vgw"]
+    if plan.strength:  # gradv exists with strength only
+        for a in C:
+            for b in C:
+                body += [f"vg{a}{b} = G{a}{b}"]
+                body += [f"l{a}{b} -= vj_ * vg{a}{b}", f"gradv[j, {a}, {b}] -= vi_ * vg{a}{b}"]
+    if plan.xsph:
+        body += [f"wx = SIGMA * wq * ih{D} * irhob"]
+        for a in C:
+            body += [f"xs{a} -= wx * mj * vij{a}", f"dxdt[j, {a}] += wx * mi * vij{a}"]
+    for line in body:
+        s(line)
+    s.dedent(2)  # kk, sg
+    # particle i's own sums
+    for a in C:
+        s(f"dvdt[i, {a}] += acc{a}")
+        if plan.xsph:
+            s(f"dxdt[i, {a}] += xs{a}")
+    s("drhodt[i] += drho", "dedt[i] += de", "nnb[i] += count")
+    s("if qmin < rmin[i]:", "    rmin[i] = qmin", "if mu_max > mumax[i]:", "    mumax[i] = mu_max")
+    if plan.strength:  # gradv exists with strength only
+        for a in C:
+            for b in C:
+                s(f"gradv[i, {a}, {b}] += l{a}{b}")
+    s.dedent(4)  # ki, c, ts, colour
+    # epilogue per particle
+    s("for i in prange(n):")
+    s.indent()
+    s("drho = drhodt[i]", "drhodt[i] = rho[i] * drho")
+    if plan.variable_h:
+        s(f"dhdt[i] = -h[i] * drho / {D}.0")
+    for a in C:
+        if plan.xsph:
+            s(f"dxdt[i, {a}] = v[i, {a}] + xsph_eps * dxdt[i, {a}]")
+        else:
+            s(f"dxdt[i, {a}] = v[i, {a}]")
+        if plan.gravity:
+            s(f"dvdt[i, {a}] += prm[P_G{a}]")
+    if plan.kinematic:
+        s("if kin[i]:")
+        for a in C:
+            s(f"    dvdt[i, {a}] = 0.0")
+    s.dedent(2)
+    s("")
 
 
 def _ipow(name: str, k: int) -> str:
