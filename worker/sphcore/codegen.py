@@ -993,8 +993,6 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
     nseg = {1: 1, 2: 2, 3: 5}[D]
     if D == 1:  # one segment: the rest of i's row
         s("ka = ki + 1", "kb = start[xb0]")
-        s("if True:")
-        s.indent()
     else:
         s(f"for sg in range({nseg}):")
         s.indent()
@@ -1086,7 +1084,7 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
             body += [f"xs{a} -= wx * mj * vij{a}", f"dxdt[j, {a}] += wx * mi * vij{a}"]
     for line in body:
         s(line)
-    s.dedent(2)  # kk, sg
+    s.dedent(2 if D > 1 else 1)  # kk (and sg)
     # particle i's own sums
     for a in C:
         s(f"dvdt[i, {a}] += acc{a}")
