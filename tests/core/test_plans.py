@@ -10,6 +10,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+import pytest
 from scenarios import EXAMPLES, example
 
 from sphcore.codegen import generate
@@ -115,3 +116,19 @@ def test_strength_path_with_negligible_shear_matches_fluid_path():
         ref = f.arrays[key]
         assert np.abs(ref).max() > 0
         np.testing.assert_allclose(s.arrays[key], ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("name", ["sod_shock_tube", "plate_impact_hel"])
+def test_step_estimate_close_to_the_run(tmp_path, name):
+    """The estimate that the API checks its step and wall limits against is not optimistic: its Courant
+    criterion includes the artificial viscosity's signal speed (the solver's own), so the step count of a
+    shipped example is at most 20 % low and 60 % high (Sod: 463 against 490; it was 211 without it;
+    the plate impact 2,894 against 2,082, its impact speed counted twice)."""
+    from sphcore.runner import run_scenario
+    from sphcore.schema import estimate_cost
+
+    sc = example(name)
+    est = estimate_cost(sc)["steps"]
+    res = run_scenario(sc, tmp_path / "r.h5")
+    assert res.status == "succeeded"
+    assert 0.8 < est / res.steps < 1.6, (est, res.steps)

@@ -154,13 +154,23 @@ def estimate_particles(sc: Scenario) -> int:
 
 #: measured cost of one particle-step on one core of the reference machine [s] (docs/performance.md)
 COST_PER_PARTICLE_STEP = {1: 2.0e-7, 2: 6.0e-7, 3: 1.6e-6}
+# fixed cost of a step whatever the particle count: about 15 parallel regions (two right-hand sides, stages,
+# diagnostics) at ~0.4 ms each under the workers' workqueue threading layer (docs/performance.md)
+STEP_OVERHEAD_SECONDS = 5.0e-3
 
 
 def estimate_cost(sc: Scenario) -> dict:
-    """Particles, steps and wall time before running (Courant estimate with c_L plus impact speed)."""
+    """Particles, steps and wall time before running.
+
+    dt from the solver's Courant criterion, C h / (c_L (1 + 1.2 alpha) + 2 |v|), with the artificial
+    viscosity's share of the signal speed (Monaghan 1992), and the bodies' speeds standing in for the
+    approach term; wall time from a cost per particle-step plus a fixed cost per step.
+    """
     n = estimate_particles(sc)
     h = sc.resolution.h_over_dx * min((b.dx or sc.resolution.dx) for b in sc.bodies)
     c = 0.0
+    av = sc.physics.artificial_viscosity
+    av_factor = 1.0 + 1.2 * av.alpha if av.kind == "monaghan" else 1.0
     for b in sc.bodies:
         m = sc.materials[b.material]
         if m.eos.kind == "ideal_gas":
@@ -171,7 +181,7 @@ def estimate_cost(sc: Scenario) -> dict:
         else:
             cb = m.longitudinal_wave_speed()
         v = math.sqrt(sum(x * x for x in (b.velocity or [0.0])))
-        c = max(c, cb + 2.0 * v)
+        c = max(c, cb * av_factor + 2.0 * v)
     c = max(c, 1e-12)
     dt = sc.integrator.fixed_dt or sc.integrator.courant * h / c
     if sc.integrator.dt_max:
@@ -189,5 +199,5 @@ def estimate_cost(sc: Scenario) -> dict:
         "dt_estimate": dt,
         "snapshots": snaps,
         "output_bytes": int(n * per_particle * bytes_per * snaps) if nfields else 0,
-        "wall_seconds": n * steps * COST_PER_PARTICLE_STEP[sc.dim],
+        "wall_seconds": steps * (n * COST_PER_PARTICLE_STEP[sc.dim] + STEP_OVERHEAD_SECONDS),
     }
