@@ -46,9 +46,9 @@ def gas_collision_2d(speed: float, **over) -> dict:
     return sc
 
 
-#: ~1600 particles, 21 snapshots, ~10 000 steps (dt capped): 5-20 s of stepping on 2 shared cores
+#: ~1600 particles, 31 snapshots, ~30 000 steps (dt capped): 10-40 s of stepping on 2 shared cores (OpenMP worker)
 LIVE_2D = gas_collision_2d(1.0, name="live_collision_2d", resolution={"dx": 0.005, "h_over_dx": 1.3},
-                           integrator={"dt_max": 2e-5}, time={"t_end": 0.2}, output={"snapshot_interval": 0.01})
+                           integrator={"dt_max": 1e-5}, time={"t_end": 0.3}, output={"snapshot_interval": 0.01})
 
 #: trips the time-step-collapse guard at step ~5 (Mach 170 collision, dt_min_fraction 0.5): the run fails with a
 #: diagnostic naming the limiting particle, after two snapshots (t = 0 and 1e-4 s)

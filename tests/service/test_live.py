@@ -147,6 +147,23 @@ def test_failed_job_progress_fraction_stops_short(live_service):
     assert 0.0 <= p["fraction"] < 1.0 and p["fraction"] == pytest.approx(p["time"] / p["t_end"]), p
 
 
+def test_worker_runs_the_solver_on_openmp_with_little_cost_per_step(live_service):
+    """The pool child runs the solver on OpenMP (where the OS has libgomp; prefork stays safe because the main
+    process never runs a kernel): a small job's step costs well under a millisecond, not the ~2.4 ms that
+    workqueue's per-region overhead made it."""
+    import importlib.util
+
+    with live_service.client(live_service.user_token("alice")) as c:
+        job = submit(c, sod(dx=0.005, t_end=0.1, interval=0.05), name="layer")
+    j = live_service.wait_status(job["id"], {"succeeded", "failed"}, timeout=120)
+    assert j["status"] == "succeeded", j
+    cost = j["cost"]
+    if importlib.util.find_spec("numba.np.ufunc.omppool") is None:
+        pytest.skip("numba has no OpenMP layer here")
+    assert cost["threading_layer"] == "omp" and cost["threads"] == 1, cost
+    assert cost["stepping_seconds"] / cost["steps"] < 1e-3, cost
+
+
 def test_failing_scenario_ends_failed_with_its_message(live_service):
     with live_service.client(live_service.user_token("alice")) as c:
         job = submit(c, failing(), name="will-fail")

@@ -464,6 +464,14 @@ def _initial_row(sim: Simulation) -> np.ndarray:
     return row
 
 
+def _threading_layer() -> str | None:
+    """Numba's threading layer of this process (omp, tbb or workqueue), once a parallel region has run."""
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return None
+
+
 def _conservation_reference(sim: Simulation) -> tuple[np.ndarray, float, float]:
     """The history row of the current state, and the scales of linear and angular momentum
     (sum m|v| and sum m|r - r_com||v|) that momentum drifts are measured against."""
@@ -708,6 +716,8 @@ def run_scenario(
         "particle_steps_per_second": sim.n * steps_done / step_s if step_s > 0 else 0.0,
         "peak_memory_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
         "steps": steps_done,
+        "threads": threads_for(sim.n),
+        "threading_layer": _threading_layer(),
     }
     accuracy = {
         "energy_error": energy_error,

@@ -154,9 +154,9 @@ def estimate_particles(sc: Scenario) -> int:
 
 #: measured cost of one particle-step on one core of the reference machine [s] (docs/performance.md)
 COST_PER_PARTICLE_STEP = {1: 2.0e-7, 2: 6.0e-7, 3: 1.6e-6}
-# fixed cost of a step whatever the particle count: about 15 parallel regions (two right-hand sides, stages,
-# diagnostics) at ~0.4 ms each under the workers' workqueue threading layer (docs/performance.md)
-STEP_OVERHEAD_SECONDS = 5.0e-3
+# fixed cost of a step whatever the particle count (parallel regions of two right-hand sides, stages and
+# diagnostics under the workers' OpenMP layer; ~0.4 ms each under workqueue, docs/service.md)
+STEP_OVERHEAD_SECONDS = 1.0e-4
 
 
 def estimate_cost(sc: Scenario) -> dict:
