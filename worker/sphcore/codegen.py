@@ -456,12 +456,7 @@ def generate(plan: Plan) -> str:
         s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
         s.indent()
         s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]")
-        if plan.artificial_viscosity:
-            s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
-        if plan.artificial_stress:
-            s("as_n = int(prm[P_AS_N])")
-        if plan.xsph:
-            s("xsph_eps = prm[P_XSPH_EPS]")
+        _emit_pair_parameters(s, plan)
         s("for i in prange(n):")
         s.indent()
         for a in C:
@@ -469,24 +464,7 @@ def generate(plan: Plan) -> str:
         s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]")
         # per-particle stress T_i of the momentum and energy sums: tau = sigma/rho^2, or tau M^-1 (KGC)
         tname = "tc" if plan.kernel_gradient_correction else "tau"
-        if plan.strength:
-            for a in C:
-                for b in C:
-                    s(f"ti{a}{b} = {tname}[i, {a}, {b}]")
-        else:
-            s("ti = -p[i] / (rhoi * rhoi)")
-        if plan.artificial_stress:
-            for a in C:
-                for b in C:
-                    s(f"ri{a}{b} = R[i, {a}, {b}]")
-            # f_ij = W(r)/W(dp_ij): with dp_j == dp_i and h_j == h_i (lattice scenes) W(dp_ij) is the particle's own,
-            # bit for bit, so its reciprocal is computed once per particle
-            s("dpi = dp[i]", "iwdpi = 1.0 / kernel_w(dpi * ihi)")
-        if plan.balsara:
-            s("bali = bal[i]")
-        for a in C:
-            s(f"acc{a} = 0.0")
-        s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
+        _emit_particle_sums(s, plan, C, tname)
         if plan.needs_velocity_gradient:
             for a in C:
                 for b in C:
@@ -509,37 +487,13 @@ def generate(plan: Plan) -> str:
             body += ["irhob = 2.0 / (rhoi + rhoj)"]  # 1 / mean density, shared by AV and XSPH
         if plan.artificial_stress or plan.xsph:
             body += ["wq = kernel_w(q)"]  # W(q) once per pair for the artificial stress and XSPH
-        if plan.artificial_viscosity:
-            body += [
-                "piij = 0.0",
-                "vr = " + " + ".join(f"vij{a} * dx{a}" for a in C),
-                "if vr < 0.0:",
-                "    muij = hij * vr / (r2 + eta2 * hij * hij)",
-            ]
-            if plan.balsara:
-                body += ["    muij *= 0.5 * (bali + bal[j])"]
-            rho_bar = "* irhob" if plan.xsph else "/ (0.5 * (rhoi + rhoj))"
-            body += [
-                f"    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}",
-                "    if -muij > mu_max:",
-                "        mu_max = -muij",
-            ]
-        else:
-            body += ["piij = 0.0"]
+        body += _pair_viscosity(plan, C, symmetric=False)
         if plan.strength:
             # dv_i = sum m_j (T_i + T_j + X_ij) grad_i W, X = f^n (R_i + R_j) - Pi_ij I (artificial stress and AV);
             # own-stress energy form de_i = -sum m_j (T_i + X_ij/2) : (v_ij grad W) (conservative, and a particle's
             # work term vanishes with its own stress, so e cannot be driven negative by a neighbour).
             # T = tau = sigma/rho^2, or with corrected kernel gradients T = tau M^-1 (Bonet & Lok 1999).
-            if plan.artificial_stress:
-                body += _artificial_stress_factor()
-                for a in C:
-                    for b in C:
-                        body += [f"X{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])" + (" - piij" if a == b else "")]
-            else:
-                for a in C:
-                    for b in C:
-                        body += [f"X{a}{b} = " + ("-piij" if a == b else "0.0")]
+            body += _pair_extra_stress(plan, C)
             for a in C:
                 body += [f"acc{a} += mj * (" + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C) + ")"]
             body += ["de -= mj * (" + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
@@ -926,12 +880,7 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
     s(f"def pair_pass(t, {state_args}, {mat_args}, prm, {grid_args}):")
     s.indent()
     s("n = x.shape[0]")
-    if plan.artificial_viscosity:
-        s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
-    if plan.artificial_stress:
-        s("as_n = int(prm[P_AS_N])")
-    if plan.xsph:
-        s("xsph_eps = prm[P_XSPH_EPS]")
+    _emit_pair_parameters(s, plan)
     # accumulators: dvdt, drhodt (sum V_j v_ij . grad W), dedt, nnb, rmin, mumax, gradv, dxdt (XSPH sum)
     s("for i in prange(n):")
     s.indent()
@@ -967,22 +916,7 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
     for a in C:
         s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
     s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]", "mi = m[i]", "vi_ = mi / rhoi")
-    if plan.strength:
-        for a in C:
-            for b in C:
-                s(f"ti{a}{b} = {tname}[i, {a}, {b}]")
-    else:
-        s("ti = -p[i] / (rhoi * rhoi)")
-    if plan.artificial_stress:
-        for a in C:
-            for b in C:
-                s(f"ri{a}{b} = R[i, {a}, {b}]")
-        s("dpi = dp[i]", "iwdpi = 1.0 / kernel_w(dpi * ihi)")
-    if plan.balsara:
-        s("bali = bal[i]")
-    for a in C:
-        s(f"acc{a} = 0.0")
-    s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
+    _emit_particle_sums(s, plan, C, tname)
     if plan.strength:  # gradv exists with strength only
         for a in C:
             for b in C:
@@ -1027,35 +961,9 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
         body += ["irhob = 2.0 / (rhoi + rhoj)"]
     if plan.artificial_stress or plan.xsph:
         body += ["wq = kernel_w(q)"]
-    if plan.artificial_viscosity:
-        body += [
-            "piij = 0.0",
-            "vr = " + " + ".join(f"vij{a} * dx{a}" for a in C),
-            "if vr < 0.0:",
-            "    muij = hij * vr / (r2 + eta2 * hij * hij)",
-        ]
-        if plan.balsara:
-            body += ["    muij *= 0.5 * (bali + bal[j])"]
-        rho_bar = "* irhob" if plan.xsph else "/ (0.5 * (rhoi + rhoj))"
-        body += [
-            f"    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}",
-            "    if -muij > mu_max:",
-            "        mu_max = -muij",
-            "    if -muij > mumax[j]:",
-            "        mumax[j] = -muij",
-        ]
-    else:
-        body += ["piij = 0.0"]
+    body += _pair_viscosity(plan, C, symmetric=True)
     if plan.strength:
-        if plan.artificial_stress:
-            body += _artificial_stress_factor()
-            for a in C:
-                for b in C:
-                    body += [f"X{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])" + (" - piij" if a == b else "")]
-        else:
-            for a in C:
-                for b in C:
-                    body += [f"X{a}{b} = " + ("-piij" if a == b else "0.0")]
+        body += _pair_extra_stress(plan, C)
         for a in C:
             for b in C:
                 body += [f"tj{a}{b} = {tname}[j, {a}, {b}]"]
@@ -1135,6 +1043,74 @@ def _inverse_h(kmax: int) -> list[str]:
     if kmax >= 4:
         lines.append("ih4 = ih2 * ih2")
     return lines
+
+
+def _emit_pair_parameters(s: _Src, plan: Plan) -> None:
+    """Run-time parameters a pair pass reads from ``prm`` (AV, artificial-stress exponent, XSPH)."""
+    if plan.artificial_viscosity:
+        s("alpha = prm[P_ALPHA]", "beta = prm[P_BETA]", "eta2 = prm[P_ETA2]")
+    if plan.artificial_stress:
+        s("as_n = int(prm[P_AS_N])")
+    if plan.xsph:
+        s("xsph_eps = prm[P_XSPH_EPS]")
+
+
+def _emit_particle_sums(s: _Src, plan: Plan, C: range, tname: str) -> None:
+    """Per-particle reads of a pair pass (T_i, R_i, 1/W(dp_i/h_i), Balsara factor) and zeroed sums."""
+    if plan.strength:
+        for a in C:
+            for b in C:
+                s(f"ti{a}{b} = {tname}[i, {a}, {b}]")
+    else:
+        s("ti = -p[i] / (rhoi * rhoi)")
+    if plan.artificial_stress:
+        for a in C:
+            for b in C:
+                s(f"ri{a}{b} = R[i, {a}, {b}]")
+        # f_ij = W(r)/W(dp_ij): with dp_j == dp_i and h_j == h_i (lattice scenes) W(dp_ij) is the particle's own,
+        # bit for bit, so its reciprocal is computed once per particle
+        s("dpi = dp[i]", "iwdpi = 1.0 / kernel_w(dpi * ihi)")
+    if plan.balsara:
+        s("bali = bal[i]")
+    for a in C:
+        s(f"acc{a} = 0.0")
+    s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
+
+
+def _pair_viscosity(plan: Plan, C: range, symmetric: bool) -> list[str]:
+    """Pair lines for Monaghan's (1992) Pi_ij (0 for receding pairs or without AV); ``mu_max`` for the time step,
+    and for the neighbour too when each pair is visited once."""
+    if not plan.artificial_viscosity:
+        return ["piij = 0.0"]
+    body = [
+        "piij = 0.0",
+        "vr = " + " + ".join(f"vij{a} * dx{a}" for a in C),
+        "if vr < 0.0:",
+        "    muij = hij * vr / (r2 + eta2 * hij * hij)",
+    ]
+    if plan.balsara:
+        body += ["    muij *= 0.5 * (bali + bal[j])"]
+    rho_bar = "* irhob" if plan.xsph else "/ (0.5 * (rhoi + rhoj))"
+    body += [
+        f"    piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}",
+        "    if -muij > mu_max:",
+        "        mu_max = -muij",
+    ]
+    if symmetric:
+        body += ["    if -muij > mumax[j]:", "        mumax[j] = -muij"]
+    return body
+
+
+def _pair_extra_stress(plan: Plan, C: range) -> list[str]:
+    """X_ij = f^n (R_i + R_j) - Pi_ij I: artificial stress (Monaghan 2000; Gray et al. 2001) and viscosity."""
+    body = _artificial_stress_factor() if plan.artificial_stress else []
+    for a in C:
+        for b in C:
+            if plan.artificial_stress:
+                body += [f"X{a}{b} = fn * (ri{a}{b} + R[j, {a}, {b}])" + (" - piij" if a == b else "")]
+            else:
+                body += [f"X{a}{b} = " + ("-piij" if a == b else "0.0")]
+    return body
 
 
 def _artificial_stress_factor() -> list[str]:
