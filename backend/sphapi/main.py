@@ -14,10 +14,11 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from sphcore.schema.errors import field_path, refine
+
 from . import __version__
 from .config import Settings, get_settings
 from .db import session_factory, upgrade_db
-from .errors import model_path, refine
 from .events import Publisher
 from .routers import auth, events, jobs, results, scenario, studies
 
@@ -167,7 +168,7 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
                 continue
             r = refine(e, strip=strip)
             if r["loc"][:2] == ["body", "scenario"] and len(r["loc"]) > 2:  # paths are relative to the scenario
-                r["path"] = ".".join(str(p) for p in model_path(scenario, r["loc"][2:]))
+                r["path"] = field_path(scenario, r["loc"][2:])
                 r["msg"] = r["msg"].removeprefix("scenario.")
             errs.append(r)
         return JSONResponse({"detail": errs}, status_code=422)

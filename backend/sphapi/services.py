@@ -8,9 +8,10 @@ from pydantic import ValidationError
 
 from sphcore.particles import GeometryError, build_particles
 from sphcore.schema import Scenario, estimate_cost, resolve_plan
+from sphcore.schema.errors import scenario_errors
 
 from .config import Settings
-from .errors import field_error, scenario_errors
+from .errors import field_error
 
 
 def plan_out(sc: Scenario) -> dict[str, Any]:

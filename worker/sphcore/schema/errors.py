@@ -1,6 +1,6 @@
 """Errors that name the field: pydantic locations, plus the path a model validator names in its message.
 
-Shared by the API (``sphapi.errors``) and the command line, so both name a field the same way.
+Shared by the API (``sphapi.main``, ``sphapi.services``) and the command line, so both name a field the same way.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ def refine(err: dict[str, Any], *, strip: int = 0) -> dict[str, Any]:
     return {"loc": loc, "path": ".".join(str(p) for p in path_parts), "msg": msg, "type": err.get("type")}
 
 
-def model_path(data: Any, parts: list[str | int]) -> list[str | int]:
-    """Drop the location segments the submitted JSON does not have.
+def field_path(data: Any, parts: list[str | int]) -> str:
+    """The dotted path of a location as the submitted JSON spells it: segments it does not have are dropped.
 
     pydantic puts a tagged union's tag into ``loc`` (``materials.gas.eos.ideal_gas.gamma``); the field a
     user edits is ``materials.gas.eos.gamma``.  A string segment that is not a key of the object at that
@@ -55,14 +55,14 @@ def model_path(data: Any, parts: list[str | int]) -> list[str | int]:
             node = node[seg]
         else:
             node = None
-    return out
+    return ".".join(str(p) for p in out)
 
 
 def scenario_errors(exc, data: Any) -> list[dict[str, Any]]:
     """A scenario's ``ValidationError`` -> [{loc, path, msg, type}], paths as the user wrote them."""
     errs = [refine(e) for e in exc.errors(include_url=False, include_context=False, include_input=False)]
     for e in errs:
-        e["path"] = ".".join(str(p) for p in model_path(data, list(e["loc"])))
+        e["path"] = field_path(data, list(e["loc"]))
     return errs
 
 
