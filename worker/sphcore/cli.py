@@ -25,7 +25,6 @@ def load_scenario(path: Path):
     """Parse and validate a scenario file; exits with the field-named errors on failure."""
     from pydantic import ValidationError
 
-    from .particles import GeometryError, build_particles
     from .schema import Scenario
     from .schema.errors import bare_message, scenario_errors
 
@@ -35,27 +34,32 @@ def load_scenario(path: Path):
         console.print(f"[red]{path}: {exc}[/red]")
         raise typer.Exit(2)
     try:
-        sc = Scenario.model_validate(data)
+        return Scenario.model_validate(data)
     except ValidationError as exc:
         for err in scenario_errors(exc, data):
             console.print(f"[red]{err['path'] or '(scenario)'}[/red]: {bare_message(err['msg'])}")
         raise typer.Exit(2)
-    try:
-        build_particles(sc)  # overlapping bodies, an empty deposit: errors of the geometry, named like the rest
-    except GeometryError as exc:
-        console.print(f"[red]{'.'.join(str(p) for p in exc.loc)}[/red]: {bare_message(str(exc))}")
-        raise typer.Exit(2)
-    return sc
+
+
+def geometry_rejected(exc) -> None:
+    """Exit 2 with a ``GeometryError`` (overlapping bodies, an empty deposit) named like a schema error."""
+    from .schema.errors import bare_message
+
+    console.print(f"[red]{'.'.join(str(p) for p in exc.loc)}[/red]: {bare_message(str(exc))}")
+    raise typer.Exit(2)
 
 
 @app.command()
 def validate(scenario: Path = typer.Argument(..., help="scenario JSON file")):
     """Validate a scenario; print its physics plan and cost estimate."""
-    from .particles import build_particles
+    from .particles import GeometryError, build_particles
     from .schema import estimate_cost, resolve_plan
 
     sc = load_scenario(scenario)
-    ps = build_particles(sc)
+    try:
+        ps = build_particles(sc)
+    except GeometryError as exc:
+        geometry_rejected(exc)
     plan = resolve_plan(sc)
     est = estimate_cost(sc)
     print(f"{scenario}: valid")
@@ -74,6 +78,7 @@ def run(
     """Run a scenario and write its HDF5 result (with an XDMF sidecar for ParaView)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from .particles import GeometryError
     from .runner import RunControl, run_scenario
 
     sc = load_scenario(scenario)
@@ -91,7 +96,11 @@ def run(
         def progress(p):
             bar.update(task, completed=p["time"], info=f"step {p['step']}  t = {p['time']:.4g} s  dE/E = {p['energy_error']:.2e}")
 
-        result = run_scenario(sc, out, control=RunControl(on_progress=progress), resume_from=resume)
+        try:  # the particles are built (and the geometry checked) before the result file is created
+            result = run_scenario(sc, out, control=RunControl(on_progress=progress), resume_from=resume)
+        except GeometryError as exc:
+            bar.stop()
+            geometry_rejected(exc)
     c, a = result.cost, result.accuracy
     print(f"{result.status}: {result.n_particles} particles, {result.steps} steps, t = {result.time:.6g} s, {result.snapshots} snapshots -> {out}")
     print(f"cost: wall {c['wall_seconds']:.2f} s (compile {c['compile_seconds']:.2f}, setup {c['setup_seconds']:.2f}, "
