@@ -518,10 +518,11 @@ def _carry_over(writer, source: Path, t_resume: float) -> int:
     to there into the new result, so that a resumed run's file holds the whole run. Returns the count copied."""
     from .io import ResultReader
 
+    before = t_resume * (1 - 1e-12)  # the resume snapshot itself is written again from the restored state
     with ResultReader(source) as rd:
         times = rd.times()
         steps = rd.steps()
-        keep = [k for k in range(rd.n_snapshots) if times[k] < t_resume * (1 - 1e-12)]
+        keep = [k for k in range(rd.n_snapshots) if times[k] < before]
         for k in keep:
             writer.write_snapshot(int(steps[k]), float(times[k]), rd.snapshot(k, list(writer.fields)))
             if writer.has_fragments and rd.has_fragments:
@@ -532,7 +533,7 @@ def _carry_over(writer, source: Path, t_resume: float) -> int:
                 writer.write_fragments(k, count=fr["count"], masses=fr["masses"], com_velocities=fr["velocities"],
                                        largest_fraction=fr["largest_fraction"])
         series = rd.series()
-        rows = series["time"] < t_resume * (1 - 1e-12)
+        rows = series["time"] < before
         if rows.any():
             writer.append_series({key: v[rows] for key, v in series.items()})
     return len(keep)
