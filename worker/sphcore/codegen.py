@@ -537,10 +537,7 @@ def generate(plan: Plan) -> str:
             for a in C:
                 for b in C:
                     s(f"gradv[i, {a}, {b}] = l{a}{b}")
-        if plan.kinematic:
-            s("if kin[i]:")
-            for a in C:
-                s(f"    dvdt[i, {a}] = 0.0")
+        _emit_kinematic_hold(s, plan, C)
         s.dedent(2)
         s("")
 
@@ -1018,10 +1015,7 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
             s(f"dxdt[i, {a}] = v[i, {a}]")
         if plan.gravity:
             s(f"dvdt[i, {a}] += prm[P_G{a}]")
-    if plan.kinematic:
-        s("if kin[i]:")
-        for a in C:
-            s(f"    dvdt[i, {a}] = 0.0")
+    _emit_kinematic_hold(s, plan, C)
     s.dedent(2)
     s("")
 
@@ -1043,6 +1037,14 @@ def _inverse_h(kmax: int) -> list[str]:
     if kmax >= 4:
         lines.append("ih4 = ih2 * ih2")
     return lines
+
+
+def _emit_kinematic_hold(s: _Src, plan: Plan, C: range) -> None:
+    """A kinematic (clamped or pulled) particle gets no acceleration: its velocity is prescribed after each stage."""
+    if plan.kinematic:
+        s("if kin[i]:")
+        for a in C:
+            s(f"    dvdt[i, {a}] = 0.0")
 
 
 def _emit_pair_parameters(s: _Src, plan: Plan) -> None:
