@@ -4,9 +4,10 @@ The tip's transverse velocity (mean over the last lattice column) starts at its 
 shape and first crosses zero at T/4. Free-free (beta L = 4.73004, no clamp particles) runs in ~1 minute, so the
 sensitivity to resolution and to each option is cheap to map; compare with plate_modes_fem.py.
 
-    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_sph.py free 0.002 [key=value ...]
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_sph.py free|clamped 0.002 [key=value ...]
 
-keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), alpha, beta, balsara (0/1), scheme, courant.
+keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), alpha, beta, balsara (0/1), scheme, courant, xsph (epsilon),
+artificial_stress (0: off), tip (clamped only: first-mode tip speed, m/s). A clamped run takes a few minutes.
 """
 
 import json
@@ -41,6 +42,13 @@ def scene(dx: float, free: bool, opts: dict) -> Scenario:
             d["integrator"][k] = v if k == "scheme" else float(v)
         elif k == "balsara":
             av["balsara"] = v == "1"
+        elif k == "xsph":
+            phys["xsph"]["epsilon"] = float(v)
+        elif k == "artificial_stress":
+            if v == "0":
+                phys["artificial_stress"] = {"kind": "none"}
+        elif k == "tip":  # clamped plate: tip speed of the first-mode start [m/s] (shipped 0.5703, V_f = 0.01)
+            next(b for b in d["bodies"] if b["name"] == "plate")["velocity_mode"]["tip_velocity"] = float(v)
         else:
             raise SystemExit(f"unknown option {k}")
     if free:
