@@ -6,7 +6,8 @@ sensitivity to resolution and to each option is cheap to map; compare with plate
 
     NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_sph.py free|clamped 0.002 [key=value ...]
 
-keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), alpha, beta, balsara (0/1), scheme, courant, xsph (epsilon),
+keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), order (1/2: physics.correction_order), sections (1: start with
+v_x = -y dv_y/dx too), alpha, beta, balsara (0/1), scheme, courant, xsph (epsilon),
 artificial_stress (0: off), tip (clamped only: first-mode tip speed, m/s). A clamped run takes a few minutes.
 """
 
@@ -36,6 +37,10 @@ def scene(dx: float, free: bool, opts: dict) -> Scenario:
             d["resolution"]["kernel"] = v
         elif k in ("kgc", "vgc"):
             phys[{"kgc": "kernel_gradient_correction", "vgc": "velocity_gradient_correction"}[k]] = v == "1"
+        elif k == "sections":  # 1: also v_x = -y dv_y/dx (plane sections rotate with the mode), set in first_mode_period
+            pass
+        elif k == "order":
+            phys["correction_order"] = int(v)
         elif k in ("alpha", "beta"):
             av[k] = float(v)
         elif k in ("scheme", "courant"):
@@ -43,7 +48,7 @@ def scene(dx: float, free: bool, opts: dict) -> Scenario:
         elif k == "balsara":
             av["balsara"] = v == "1"
         elif k == "xsph":
-            phys["xsph"]["epsilon"] = float(v)
+            phys["xsph"] = {"kind": "none"} if float(v) == 0.0 else {"kind": "xsph", "epsilon": float(v)}
         elif k == "artificial_stress":
             if v == "0":
                 phys["artificial_stress"] = {"kind": "none"}
@@ -60,7 +65,8 @@ def scene(dx: float, free: bool, opts: dict) -> Scenario:
 
 
 def first_mode_period(dx: float, free: bool, opts: dict) -> dict:
-    sim = setup(scene(dx, free, opts))
+    sc = scene(dx, free, opts)
+    sim = setup(sc)
     a = sim.arrays
     s = a["x"][:, 0] + (L / 2 if free else 0.0)  # distance from the left end / the root
     beta = 4.73004074 if free else 1.87510407
@@ -69,6 +75,17 @@ def first_mode_period(dx: float, free: bool, opts: dict) -> dict:
         sg = (math.cosh(beta) - math.cos(beta)) / (math.sinh(beta) - math.sin(beta))
         a["v"][:, 1] = 0.05 * (np.cosh(k * s) + np.cos(k * s) - sg * (np.sinh(k * s) + np.sin(k * s))) / 2.0
         a["v"][:, 0] = 0.0
+    if opts.get("sections") == "1":  # Euler-Bernoulli kinematics: v_x = -y d(v_y)/dx, no shear in the start
+        from sphcore.particles import cantilever_mode
+
+        moving = (a["x"][:, 0] > 0.0) if not free else np.ones(len(s), bool)
+        e = 1e-7
+        if free:
+            f = lambda z: (np.cosh(k * z) + np.cos(k * z) - sg * (np.sinh(k * z) + np.sin(k * z))) * 0.025  # noqa: E731
+        else:
+            tipv = next(b for b in sc.bodies if b.name == "plate").velocity_mode.tip_velocity
+            f = lambda z: cantilever_mode(z, L) * tipv  # noqa: E731
+        a["v"][moving, 0] = -a["x"][moving, 1] * (f(s[moving] + e) - f(s[moving] - e)) / (2 * e)
     lam = K - 2 * MU / 3
     Ep = 4 * MU * (lam + MU) / (lam + 2 * MU)  # plane-strain plate modulus E / (1 - nu^2)
     thin = 2 * math.pi / math.sqrt(Ep * H * H * k**4 / (12 * RHO))

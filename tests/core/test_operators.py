@@ -212,3 +212,83 @@ def test_kernel_gradient_correction_makes_the_stress_divergence_linear_exact():
     assert np.all(np.abs(force) < 1e-12 * np.sum(m * np.abs(a["dvdt"][:, 1])))
     power = np.sum(m * np.sum(a["v"] * a["dvdt"], axis=1)) + np.sum(m * a["dedt"])
     assert abs(power) < 1e-12 * np.sum(m * np.abs(a["dedt"]))
+
+
+def _quadratic_box(dim, order, n=10):
+    """An elastic box with a quadratic velocity field and a linear shear stress, every correction on."""
+    sc = Scenario.model_validate({
+        "dim": dim,
+        "materials": {"m": ELASTIC},
+        "bodies": [{"name": "b", "material": "m", "shape": {"kind": "box", "min": [0.0] * dim, "max": [1.0] * dim}}],
+        "physics": {"artificial_viscosity": {"kind": "none"}, "kernel_gradient_correction": True, "correction_order": order},
+        "resolution": {"dx": 1.0 / n}, "time": {"t_end": 1e-3}, "output": {"snapshot_interval": 1e-3},
+    })
+    sim = setup(sc)
+    a = sim.arrays
+    x = a["x"]
+    rng = np.random.default_rng(3)
+    lin = rng.normal(size=(dim, dim))
+    hess = rng.normal(size=(dim, dim, dim))
+    hess = 0.5 * (hess + hess.transpose(0, 2, 1))  # v_a = lin_ab x_b + 1/2 x.hess_a.x
+    a["v"][:] = x @ lin.T + 0.5 * np.einsum("abc,ib,ic->ia", hess, x, x)
+    want = lin[None] + np.einsum("abc,ic->iab", hess, x)
+    a["S"][:, 0, 1] = a["S"][:, 1, 0] = 1e6 * x[:, 0]  # d(sigma_xy)/dx = 1e6 Pa/m
+    sim.evaluate()
+    return a, want
+
+
+def _shepard(x, h):
+    """sum_j V_j W_ij, self included, on the unit-box lattice (uniform V)."""
+    n, dim = x.shape
+    V = 1.0 / n
+    r = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    w = np.array([KERNEL.w(q, h, dim) for q in (r / h).ravel()]).reshape(r.shape)
+    return V * w.sum(axis=1)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_quadratic_correction_gives_the_exact_gradient_of_a_quadratic_field_at_faces(dim):
+    """physics.correction_order = 2 solves the gradient with the Hessian: exact for quadratic velocity fields
+    in the interior and on faces, where the first-order (Bonet & Lok) weights are off by O(h); edges and
+    corners (Shepard sum < 2/3) keep the first-order weights, exactly."""
+    from sphcore.corrections import QUAD_MIN_SHEPARD
+
+    a, want = _quadratic_box(dim, 2, n=10 if dim == 2 else 7)
+    b, _ = _quadratic_box(dim, 1, n=10 if dim == 2 else 7)
+    scale = np.abs(want).max()
+    x = a["x"]
+    quad = _shepard(x, a["h"][0]) >= QUAD_MIN_SHEPARD
+    faces = np.sum((x < x.min(axis=0) + 1e-9) | (x > x.max(axis=0) - 1e-9), axis=1) == 1
+    assert np.all(quad[faces | (np.sum((x < x.min(axis=0) + 1e-9) | (x > x.max(axis=0) - 1e-9), axis=1) == 0)])
+    assert np.abs(a["gradv"][quad] - want[quad]).max() < 1e-9 * scale
+    assert np.abs(b["gradv"][faces] - want[faces]).max() > 1e-2 * scale  # the surface bias the second order removes
+    np.testing.assert_allclose(a["gradv"][~quad], b["gradv"][~quad], rtol=0, atol=1e-9 * scale)
+    assert (~quad).sum() >= 2**dim  # at least the corners fall back
+
+
+def test_quadratic_correction_keeps_momentum_and_energy_and_the_interior_force():
+    """The pair force sigma_i G_ij - sigma_j G_ji is antisymmetric and paired with the velocity gradient, so
+    total momentum and energy rates vanish to round-off; in the lattice interior the weights are Bonet & Lok's
+    and a linear stress field gives its exact divergence."""
+    a, _ = _quadratic_box(2, 2, n=20)
+    m, x = a["m"], a["x"]
+    force = np.sum(m[:, None] * a["dvdt"], axis=0)
+    assert np.all(np.abs(force) < 1e-12 * np.sum(m[:, None] * np.abs(a["dvdt"])))
+    power = np.sum(m * np.sum(a["v"] * a["dvdt"], axis=1)) + np.sum(m * a["dedt"])
+    assert abs(power) < 1e-12 * np.sum(m * np.abs(a["dedt"]))
+    reach = 2 * 2.0 * 1.3 / 20
+    inner = np.all((x > reach) & (x < 1.0 - reach), axis=1)
+    assert inner.sum() > 50
+    np.testing.assert_allclose(a["dvdt"][inner, 1], 1e6 / RHO0, rtol=1e-9)
+
+
+def test_correction_order_2_needs_the_kernel_gradient_correction():
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match="physics.correction_order"):
+        Scenario.model_validate({
+            "dim": 2, "materials": {"m": ELASTIC},
+            "bodies": [{"name": "b", "material": "m", "shape": {"kind": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}}],
+            "physics": {"correction_order": 2}, "resolution": {"dx": 0.1}, "time": {"t_end": 1e-3},
+            "output": {"snapshot_interval": 1e-3},
+        })

@@ -114,7 +114,7 @@ def core_hash() -> str:
     """Hash of the core sources the generated code calls (numba does not track callee edits)."""
     here = Path(__file__).parent
     h = hashlib.sha256(GEN_VERSION.encode())
-    for name in ("codegen.py", "kernels.py", "eos.py", "neighbours.py", "tensors.py", "fracture/damage.py"):
+    for name in ("codegen.py", "kernels.py", "eos.py", "neighbours.py", "tensors.py", "corrections.py", "fracture/damage.py"):
         f = here / name
         if f.exists():
             h.update(f.read_bytes())
@@ -155,6 +155,8 @@ def _state_arrays(plan: Plan) -> list[str]:
         a += ["S", "tau", "gradv", "dSdt", "S0", "f_dSdt"]
     if plan.kernel_gradient_correction:
         a += ["kgc", "tc"]
+    if plan.quadratic_correction:
+        a += ["kgq", "tq"]
     if plan.plasticity:
         a += ["eps_p"]
     if plan.artificial_stress:
@@ -200,6 +202,8 @@ def generate(plan: Plan) -> str:
     )
     for kind in plan.eos:
         s(f"from sphcore.eos import {kind} as eos_{kind}")
+    if plan.quadratic_correction:
+        s("from sphcore.corrections import gradient_weights, QUAD_MIN_SHEPARD")
     if plan.artificial_stress and D == 2:
         s("from sphcore.tensors import principal_2")
     if plan.artificial_stress and D == 3:
@@ -422,33 +426,44 @@ def generate(plan: Plan) -> str:
         s("@njit(parallel=True, cache=True)")
         s(f"def correction_pass({state_args}, {mat_args}, prm, {grid_args}):")
         s.indent()
-        s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]", "for i in prange(n):")
+        s("n = x.shape[0]", "plen = prm[P_PERIODIC_HI] - prm[P_PERIODIC_LO]")
+        if plan.quadratic_correction:
+            # fixed chunks, so that the moment matrix and the solver's work arrays are allocated once a chunk
+            nm = D + len(QUAD[D])
+            s("for ck in prange(NCHUNK):")
+            s.indent()
+            s(f"mq = np.empty(({nm}, {nm}))", f"qwork = np.empty(({nm}, {nm + D}))", f"qrows = np.empty(({D}, {nm}))")
+            s("for i in range(ck * n // NCHUNK, (ck + 1) * n // NCHUNK):")
+        else:
+            s("for i in prange(n):")
         s.indent()
         for a in C:
             s(f"xi{a} = x[i, {a}]")
-        s("hi = h[i]")
-        for a in C:
-            for b in C:
-                s(f"mc{a}{b} = 0.0")
-        s("ihi = 1.0 / hi")
-        body = ["r = math.sqrt(r2)"] + _inverse_h(plan, D + 1)
-        body += [f"fac = SIGMA * kernel_dwdq(r * ihij) * ih{D + 1} / r if r > 1e-12 * hij else 0.0", "vj_ = m[j] / rho[j]"]
-        for a in C:
-            for b in C:
-                body += [f"mc{a}{b} -= vj_ * dx{a} * fac * dx{b}"]
-        neighbour_loop(body)
-        # identity where M is singular (isolated particles)
-        for a in C:
-            for b in C:
-                s(f"l{a}{b} = {1.0 if a == b else 0.0}")
-        _emit_corrected_gradient(s, D)
-        for a in C:
-            for b in C:
-                s(f"kgc[i, {a}, {b}] = l{a}{b}")
-        for a in C:
-            for b in C:
-                s(f"tc[i, {a}, {b}] = " + " + ".join(f"tau[i, {a}, {c}] * l{c}{b}" for c in C))
-        s.dedent(2)
+        s("hi = h[i]", "ihi = 1.0 / hi")
+        if plan.quadratic_correction:
+            _emit_quadratic_correction(s, plan, neighbour_loop)
+        else:
+            for a in C:
+                for b in C:
+                    s(f"mc{a}{b} = 0.0")
+            body = ["r = math.sqrt(r2)"] + _inverse_h(plan, D + 1)
+            body += [f"fac = SIGMA * kernel_dwdq(r * ihij) * ih{D + 1} / r if r > 1e-12 * hij else 0.0", "vj_ = m[j] / rho[j]"]
+            for a in C:
+                for b in C:
+                    body += [f"mc{a}{b} -= vj_ * dx{a} * fac * dx{b}"]
+            neighbour_loop(body)
+            # identity where M is singular (isolated particles)
+            for a in C:
+                for b in C:
+                    s(f"l{a}{b} = {1.0 if a == b else 0.0}")
+            _emit_corrected_gradient(s, D)
+            for a in C:
+                for b in C:
+                    s(f"kgc[i, {a}, {b}] = l{a}{b}")
+            for a in C:
+                for b in C:
+                    s(f"tc[i, {a}, {b}] = " + " + ".join(f"tau[i, {a}, {c}] * l{c}{b}" for c in C))
+        s.dedent(3 if plan.quadratic_correction else 2)
         s("")
 
     if symmetric_pairs(plan):
@@ -472,6 +487,10 @@ def generate(plan: Plan) -> str:
             for a in C:
                 for b in C:
                     s(f"l{a}{b} = 0.0")
+        if plan.quadratic_correction:
+            for a in C:
+                for m_ in range(len(QUAD[D])):
+                    s(f"tqi{a}{m_} = tq[i, {a}, {m_}]", f"lq{a}{m_} = 0.0")
         if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
             for a in C:
                 for b in C:
@@ -485,11 +504,16 @@ def generate(plan: Plan) -> str:
         body += [f"gw{a} = fac * dx{a}" for a in C]
         body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
         body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
-        body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "drho += vj_ * vgw"]
+        body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj"]
+        if not plan.quadratic_correction:  # second order: the density rate is the trace of the corrected gradient
+            body += ["drho += vj_ * vgw"]
         if plan.xsph:
             body += ["irhob = 2.0 / (rhoi + rhoj)"]  # 1 / mean density, shared by AV and XSPH
-        if plan.artificial_stress or plan.xsph:
-            body += ["wq = kernel_w(q)"]  # W(q) once per pair for the artificial stress and XSPH
+        if plan.artificial_stress or plan.xsph or plan.quadratic_correction:
+            body += ["wq = kernel_w(q)"]  # W(q) once per pair for the artificial stress, XSPH, quadratic weights
+        if plan.quadratic_correction:
+            # W_ij d_a d_b: the quadratic test functions of the correction (d = x_i - x_j; even, so the sign is moot)
+            body += [f"wd{m_} = SIGMA * wq * ih{D} * dx{a} * dx{b}" for m_, (a, b) in enumerate(QUAD[D])]
         body += _pair_viscosity(plan, C, symmetric=False)
         if plan.strength:
             # dv_i = sum m_j (T_i + T_j + X_ij) grad_i W, X = f^n (R_i + R_j) - Pi_ij I (artificial stress and AV);
@@ -500,6 +524,12 @@ def generate(plan: Plan) -> str:
             for a in C:
                 body += [f"acc{a} += mj * (" + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C) + ")"]
             body += ["de -= mj * (" + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
+            if plan.quadratic_correction:
+                # the pair's quadratic weight terms: m_i a_i = sum V_i V_j (sigma_i G_ij - sigma_j G_ji) (physics.md 4)
+                nq = len(QUAD[D])
+                for a in C:
+                    body += [f"acc{a} += mj * (" + " + ".join(f"(tqi{a}{m_} - tq[j, {a}, {m_}]) * wd{m_}" for m_ in range(nq)) + ")"]
+                body += ["de -= mj * (" + " + ".join(f"tqi{a}{m_} * vij{a} * wd{m_}" for a in C for m_ in range(nq)) + ")"]
         else:
             body += ["Tij = ti - p[j] / (rhoj * rhoj) - piij"]
             for a in C:
@@ -509,6 +539,10 @@ def generate(plan: Plan) -> str:
             for a in C:
                 for b in C:
                     body += [f"l{a}{b} -= vj_ * vij{a} * gw{b}"]
+        if plan.quadratic_correction:
+            for a in C:
+                for m_ in range(len(QUAD[D])):
+                    body += [f"lq{a}{m_} -= vj_ * vij{a} * wd{m_}"]
         if plan.velocity_gradient_correction and not plan.kernel_gradient_correction:
             for a in C:
                 for b in C:
@@ -528,7 +562,16 @@ def generate(plan: Plan) -> str:
             # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
             s(f"dhdt[i] = -hi * drho / {D}.0")
         if plan.needs_velocity_gradient and plan.strength:
-            if plan.kernel_gradient_correction:
+            if plan.quadratic_correction:
+                # L_ab = sum_c l_ac kgc_bc + sum_m lq_am kgq_bm (kgc is not symmetric here)
+                nq = len(QUAD[D])
+                for a in C:
+                    for b in C:
+                        s(f"a{a}{b} = " + " + ".join([f"l{a}{c} * kgc[i, {b}, {c}]" for c in C] + [f"lq{a}{m_} * kgq[i, {b}, {m_}]" for m_ in range(nq)]))
+                for a in C:
+                    for b in C:
+                        s(f"l{a}{b} = a{a}{b}")
+            elif plan.kernel_gradient_correction:
                 for a in C:
                     for b in C:
                         s(f"a{a}{b} = " + " + ".join(f"l{a}{c} * kgc[i, {c}, {b}]" for c in C))
@@ -540,6 +583,12 @@ def generate(plan: Plan) -> str:
             for a in C:
                 for b in C:
                     s(f"gradv[i, {a}, {b}] = l{a}{b}")
+            if plan.quadratic_correction:
+                # drho/dt = -rho tr(L) with the same weights: the linearised operator is then B^T C B, symmetric
+                # (with the plain continuity sum the quadratic weights have growing modes, docs/physics.md 4)
+                s("drho = -(" + " + ".join(f"l{a}{a}" for a in C) + ")", "drhodt[i] = rhoi * drho")
+                if plan.variable_h:
+                    s(f"dhdt[i] = -hi * drho / {D}.0")
         _emit_kinematic_hold(s, plan, C)
         s.dedent(2)
         s("")
@@ -1169,6 +1218,42 @@ def _artificial_stress_factor(plan: Plan) -> list[str]:
         "    for _ in range(as_n - 1):",
         "        fn *= fw",
     ]
+
+
+#: the index pairs (a <= b) of the quadratic monomials d_a d_b, per dimension
+QUAD = {D: [(a, b) for a in range(D) for b in range(a, D)] for D in (1, 2, 3)}
+
+
+def _emit_quadratic_correction(s: _Src, plan: Plan, neighbour_loop) -> None:
+    """Moment matrix of the quadratic-consistent gradient and its weights kgc, kgq; tc = tau kgc, tq = tau kgq.
+
+    Unknowns c = (h grad f, h^2 H) with basis p = (d/h, s_ab d_a d_b/h^2), s = 1/2 on the diagonal; test
+    functions psi = (h grad_i W, W d_a d_b/h^2); M_kl = sum_j V_j psi_k p_l (sphcore.corrections)."""
+    D = plan.dim
+    C = range(D)
+    quad = QUAD[D]
+    n = D + len(quad)
+    s("ihi2 = ihi * ihi", *[f"qm{k}_{l_} = 0.0" for k in range(n) for l_ in range(n)], f"shep = m[i] / rho[i] * SIGMA * kernel_w(0.0) * {_ipow('ihi', D)}")
+    body = ["r = math.sqrt(r2)"] + _inverse_h(plan, D + 1) + ["qq = r * ihij"]
+    body += [f"fac = SIGMA * kernel_dwdq(qq) * ih{D + 1} / r if r > 1e-12 * hij else 0.0", f"wk = SIGMA * kernel_w(qq) * ih{D}"]
+    body += ["vj_ = m[j] / rho[j]", "shep += vj_ * wk"]
+    # d = x_j - x_i = -dx
+    body += [f"pb{a} = -dx{a} * ihi" for a in C]
+    body += [f"pb{D + m_} = {'0.5 * ' if a == b else ''}dx{a} * dx{b} * ihi2" for m_, (a, b) in enumerate(quad)]
+    body += [f"ps{a} = vj_ * hi * fac * dx{a}" for a in C]
+    body += [f"ps{D + m_} = vj_ * wk * dx{a} * dx{b} * ihi2" for m_, (a, b) in enumerate(quad)]
+    for k in range(n):
+        for l_ in range(n):
+            body += [f"qm{k}_{l_} += ps{k} * pb{l_}"]
+    neighbour_loop(body)
+    s(*[f"mq[{k}, {l_}] = qm{k}_{l_}" for k in range(n) for l_ in range(n)])
+    # edges and corners (Shepard sum below QUAD_MIN_SHEPARD) keep the first-order weights, see sphcore.corrections
+    s(f"gradient_weights(mq, {D}, ihi2 * ihi, kgc[i], kgq[i], shep >= QUAD_MIN_SHEPARD, qwork, qrows)")
+    for a in C:
+        for c in C:
+            s(f"tc[i, {a}, {c}] = " + " + ".join(f"tau[i, {a}, {b}] * kgc[i, {b}, {c}]" for b in C))
+        for m_ in range(len(quad)):
+            s(f"tq[i, {a}, {m_}] = " + " + ".join(f"tau[i, {a}, {b}] * kgq[i, {b}, {m_}]" for b in C))
 
 
 def _emit_corrected_gradient(s: _Src, D: int):

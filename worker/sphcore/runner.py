@@ -333,6 +333,9 @@ def setup(sc: Scenario) -> Simulation:
             a[k] = np.zeros((n, D, D))
     if plan.kernel_gradient_correction:
         a["kgc"], a["tc"] = np.zeros((n, D, D)), np.zeros((n, D, D))
+    if plan.quadratic_correction:
+        nq = D * (D + 1) // 2
+        a["kgq"], a["tq"] = np.zeros((n, D, nq)), np.zeros((n, D, nq))
     if plan.plasticity:
         a["eps_p"] = z1()
     if plan.artificial_stress:

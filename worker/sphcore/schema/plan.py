@@ -50,6 +50,7 @@ class Plan(BaseModel):
     uniform_h: bool  # one h for every particle, never evolved: the pair loops read no h_j
     velocity_gradient_correction: bool
     kernel_gradient_correction: bool
+    correction_order: int  # 2: quadratic-consistent gradient weights (kgq, tq arrays)
     walls: bool
     kinematic: bool
     periodic: bool
@@ -59,6 +60,10 @@ class Plan(BaseModel):
     def key(self) -> str:
         """Short hash of the plan (names the generated module and the cache entry)."""
         return hashlib.sha256(json.dumps(self.model_dump(), sort_keys=True).encode()).hexdigest()[:16]
+
+    @property
+    def quadratic_correction(self) -> bool:
+        return self.correction_order == 2
 
     @property
     def needs_velocity_gradient(self) -> bool:
@@ -79,6 +84,7 @@ class Plan(BaseModel):
             ("variable_h", "variable smoothing length"),
             ("velocity_gradient_correction", "corrected velocity gradient"),
             ("kernel_gradient_correction", "corrected kernel gradients in the stress divergence"),
+            ("quadratic_correction", "quadratic-consistent gradient correction"),
             ("walls", "rigid walls"),
             ("kinematic", "kinematic particle sets"),
             ("periodic", "periodic boundary"),
@@ -123,6 +129,7 @@ def resolve_plan(sc: Scenario) -> Plan:
         uniform_h=not sc.resolution.variable_h and len({b.dx or sc.resolution.dx for b in sc.bodies}) == 1,
         velocity_gradient_correction=ph.velocity_gradient_correction or ph.kernel_gradient_correction,
         kernel_gradient_correction=ph.kernel_gradient_correction,
+        correction_order=ph.correction_order if ph.kernel_gradient_correction else 1,
         walls=bool(sc.boundaries.walls),
         kinematic=any(b.motion == "kinematic" for b in sc.bodies),
         periodic=sc.boundaries.periodic_x is not None,

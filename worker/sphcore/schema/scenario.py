@@ -400,6 +400,13 @@ class Physics(Strict):
         description="corrected kernel gradients M_i^-1 grad W in the stress divergence (Bonet & Lok 1999): "
         "linear-exact stress forces at free surfaces, momentum and energy still conserved (solids only)",
     )
+    correction_order: Literal[1, 2] = Field(
+        1,
+        description="polynomial order the corrected gradients reproduce exactly [-]: 1 (Bonet & Lok 1999) or 2 "
+        "(gradient solved together with the Hessian, removing the O(h) free-surface bias that softens bending; "
+        "needs kernel_gradient_correction). Experimental: the Gray plate at dx = 2 mm improves from +7.2 % to "
+        "+6.0 %, but at 1.33 mm the particles next to the clamp flare up (docs/validation.md, docs/physics.md section 4)",
+    )
 
 
 class Resolution(Strict):
@@ -574,6 +581,9 @@ class Scenario(Strict):
             raise ValueError(f"physics.gravity.g: needs {d} entries for dim={d}")
         if self.physics.kernel_gradient_correction and all(m.strength.kind == "none" for m in self.materials.values()):
             raise ValueError("physics.kernel_gradient_correction: needs a material with strength (elastic or von_mises)")
+        if self.physics.correction_order == 2 and not self.physics.kernel_gradient_correction:
+            raise ValueError("physics.correction_order: 2 needs physics.kernel_gradient_correction = true (the stress "
+                             "divergence must use the velocity gradient's weights, or energy is not conserved)")
         if self.physics.density == "summation" and any(m.strength.kind != "none" for m in self.materials.values()):
             raise ValueError("physics.density: summation density is for fluids only; use continuity with strength")
         if self.boundaries.periodic_x is not None:

@@ -1,0 +1,193 @@
+"""First bending period of the Gray et al. (2001) plate from the *linearised* SPH operators (no time stepping).
+
+About the undeformed lattice the semi-discrete solid equations are linear in the displacement u:
+sigma_i = K div_i(u) I + 2 mu dev(sym(grad_i u)) and m_i a_i = sum_j V_i V_j (sigma_i g_ij - sigma_j g_ji),
+with g_ij the per-pair gradient weights of the scheme (grad_i u = sum_j (u_j - u_i) (x) g_ij V_j). The lowest
+eigenvalue of -a(u) over the free particles is omega^2 of the discrete first mode: the period the time-domain
+run measures, to within its integration and amplitude errors, in a second instead of minutes. Artificial
+viscosity, artificial stress and XSPH do not enter at linear order (the first damps, the other two are
+quadratic in the state or move only positions).
+
+    .venv/bin/pip install scipy   # not pinned by the project, like plate_modes_fem.py's scikit-fem
+    .venv/bin/python benchmarks/validation/plate_modes_linear.py clamped|free [DX ...] [--gradient none|first|quadratic]
+        [--continuity standard|corrected] [--min-shepard S] [--spectrum]
+
+--spectrum also prints the highest frequency and the fastest growth rate (imaginary part of sqrt(eigenvalue))
+of the dense operator: a symmetric operator (same weights in the stress divergence, the velocity gradient and
+the density rate) has none.
+"""
+
+import argparse
+import math
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+from scipy.spatial import cKDTree
+
+K, MU, RHO, L, H, CLAMP = 3.252e6, 7.1582e5, 1000.0, 0.2, 0.02, 0.05
+
+
+def cubic(q):
+    w = np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))
+    dw = np.where(q < 1, -3 * q + 2.25 * q**2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0))
+    return w, dw
+
+
+def lattice(dx, clamped):
+    ny = int(round(H / dx))
+    y = -H / 2 + (np.arange(ny) + 0.5) * dx
+    if clamped:
+        xs = np.arange(-int(round(CLAMP / dx)), int(round(L / dx))) + 0.5
+    else:
+        xs = np.arange(int(round(L / dx))) + 0.5 - L / dx / 2
+    X, Y = np.meshgrid(xs * dx, y, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel()])
+    fixed = pos[:, 0] < 0 if clamped else np.zeros(len(pos), bool)
+    return pos, fixed
+
+
+def pair_weights(pos, dx, hdx, gradient, min_shepard=2.0 / 3.0):
+    """Per-pair gradient weights g_ij (without V_j) of the scheme, the pair list and the divergence weights."""
+    h = hdx * dx
+    sigma = 10.0 / (7.0 * math.pi * h * h)
+    V = dx * dx
+    tree = cKDTree(pos)
+    pr = np.array(sorted(tree.query_pairs(2 * h)))
+    I = np.concatenate([pr[:, 0], pr[:, 1]])
+    J = np.concatenate([pr[:, 1], pr[:, 0]])
+    d = pos[J] - pos[I]  # x_j - x_i
+    r = np.linalg.norm(d, axis=1)
+    w, dw = cubic(r / h)
+    w *= sigma
+    gradw = -(d / r[:, None]) * (sigma * dw / h)[:, None]  # grad_i W_ij
+    n = len(pos)
+    if gradient == "none":
+        return I, J, gradw, gradw
+    # Bonet & Lok: M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij (symmetric), g = M_i^-1 grad W
+    M = np.zeros((n, 2, 2))
+    np.add.at(M, I, V * d[:, :, None] * gradw[:, None, :])
+    if gradient == "first":
+        g = np.einsum("pab,pb->pa", np.linalg.inv(M)[I], gradw)
+        return I, J, g, gradw
+    # quadratic: test functions psi = (grad W, W q), unknowns (grad f, Hessian) with p = (d, q), q = (dx^2/2, dx dy, dy^2/2)
+    q = np.column_stack([d[:, 0] ** 2 / 2, d[:, 0] * d[:, 1], d[:, 1] ** 2 / 2]) / h  # scaled by 1/h
+    psi = np.column_stack([gradw, w[:, None] * q / h])
+    p = np.column_stack([d, q * h])
+    Mq = np.zeros((n, 5, 5))
+    np.add.at(Mq, I, V * psi[:, :, None] * p[:, None, :])
+    A = np.linalg.inv(Mq)[:, :2, :]
+    # edges and corners (Shepard sum below min_shepard; sphcore.corrections.QUAD_MIN_SHEPARD) keep first order
+    shep = V * (sigma + np.bincount(I, weights=w, minlength=n))  # W(0) = sigma for the cubic spline
+    low = shep < min_shepard
+    A[low] = 0.0
+    A[low, :, :2] = np.linalg.inv(Mq[low, :2, :2])
+    g = np.einsum("pak,pk->pa", A[I], psi)
+    return I, J, g, gradw
+
+
+def operator(dx, clamped=True, hdx=1.3, gradient="first", continuity="standard", min_shepard=2.0 / 3.0):
+    """(A, positions, fixed mask): u'' = -A u over the free particles' displacements [u_x..., u_y...]."""
+    pos, fixed = lattice(dx, clamped)
+    n = len(pos)
+    V = dx * dx
+    I, J, g, gradw = pair_weights(pos, dx, hdx, gradient, min_shepard)
+    # grad u (per particle, 4 comps a,b -> 2a+b) as a sparse operator on u = [ux, uy]
+    rows, cols, vals = [], [], []
+    for a in range(2):
+        for b in range(2):
+            k = 4 * I + 2 * a + b
+            rows += [k, k]
+            cols += [a * n + J, a * n + I]
+            vals += [V * g[:, b], -V * g[:, b]]
+    G = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(4 * n, 2 * n))
+    gd = g if continuity == "corrected" else gradw
+    rows, cols, vals = [], [], []
+    for a in range(2):
+        rows += [I, I]
+        cols += [a * n + J, a * n + I]
+        vals += [V * gd[:, a], -V * gd[:, a]]
+    Dv = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, 2 * n))
+    # sigma components xx, xy, yy (3 per particle: 3i + c)
+    e = [G[k::4] for k in range(4)]  # e[2a+b] rows for all particles
+    exx, exy, eyx, eyy = e
+    tr3 = (exx + eyy) / 3.0
+    p = -K * Dv
+    sxx = -p + 2 * MU * (exx - tr3)
+    syy = -p + 2 * MU * (eyy - tr3)
+    sxy = MU * (exy + eyx)
+    # force: m a_i = sum_j V^2 (sigma_i g_ij - sigma_j g_ji); pair list holds both orders, g_ji is the
+    # weight of the reversed pair.
+    key = I.astype(np.int64) * n + J
+    order = np.argsort(key)
+    rev = order[np.searchsorted(key[order], J.astype(np.int64) * n + I)]
+    gji = g[rev]
+    comp = {(0, 0): sxx, (0, 1): sxy, (1, 0): sxy, (1, 1): syy}
+    f = V * V / (RHO * V)
+    Fa = []
+    for a in range(2):
+        acc = None
+        for b in range(2):
+            Si = sp.csr_matrix((f * g[:, b], (I, I)), shape=(n, n))  # sum_j g_ij^b sigma_i
+            Sj = sp.csr_matrix((-f * gji[:, b], (I, J)), shape=(n, n))
+            t = (Si + Sj) @ comp[(a, b)]
+            acc = t if acc is None else acc + t
+        Fa.append(acc)
+    A = -sp.vstack(Fa).tocsr()  # u'' = -A u
+    free = np.concatenate([~fixed, ~fixed])
+    return A[free][:, free], pos, fixed
+
+
+def period(dx, clamped=True, hdx=1.3, gradient="first", continuity="standard", min_shepard=2.0 / 3.0):
+    """First bending period of the discrete operator, its particle count and overlap with the beam mode."""
+    A, pos, fixed = operator(dx, clamped, hdx, gradient, continuity, min_shepard)
+    n = len(pos)
+    vals, vecs = sla.eigs(A, k=12, sigma=-1.0, which="LM")
+    # the first bending mode: the eigenvector closest to the beam's mode shape (spurious near-zero-energy
+    # modes of an uncorrected scheme can lie below it)
+    xf = pos[~fixed, 0]
+    target = np.concatenate([np.zeros(len(xf)), beam_shape(xf, clamped)])
+    overlap = np.abs(target @ vecs) / (np.linalg.norm(target) * np.linalg.norm(vecs, axis=0))
+    k = int(np.argmax(overlap))
+    return 2 * math.pi / math.sqrt(vals[k].real), n, float(overlap[k])
+
+
+def beam_shape(x, clamped):
+    """Euler-Bernoulli first mode: clamped at x = 0 (beta L = 1.875) or free-free about x = 0 (4.730)."""
+    if clamped:
+        b = 1.87510407 / L
+        s = (math.cosh(b * L) + math.cos(b * L)) / (math.sinh(b * L) + math.sin(b * L))
+        return np.cosh(b * x) - np.cos(b * x) - s * (np.sinh(b * x) - np.sin(b * x))
+    b = 4.73004074 / L
+    xi = x + L / 2
+    s = (math.cosh(b * L) - math.cos(b * L)) / (math.sinh(b * L) - math.sin(b * L))
+    return np.cosh(b * xi) + np.cos(b * xi) - s * (np.sinh(b * xi) + np.sin(b * xi))
+
+
+def theory(clamped):
+    E = 9 * K * MU / (3 * K + MU)
+    nu = (3 * K - 2 * MU) / (2 * (3 * K + MU))
+    bl = 1.87510407 if clamped else 4.73004074
+    k = bl / L
+    return 2 * math.pi / math.sqrt(E * H**2 * k**4 / (12 * RHO * (1 - nu**2)))
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("case", choices=["clamped", "free"])
+    ap.add_argument("dx", nargs="*", type=float, default=[0.004, 0.002, 0.001])
+    ap.add_argument("--gradient", default="first", choices=["none", "first", "quadratic"])
+    ap.add_argument("--continuity", default="standard", choices=["standard", "corrected"])
+    ap.add_argument("--h-over-dx", type=float, default=1.3)
+    ap.add_argument("--min-shepard", type=float, default=2.0 / 3.0)
+    ap.add_argument("--spectrum", action="store_true")
+    a = ap.parse_args()
+    T0 = theory(a.case == "clamped")
+    for dx in a.dx:
+        T, n, ov = period(dx, a.case == "clamped", a.h_over_dx, a.gradient, a.continuity, a.min_shepard)
+        print(f"{a.case} dx={dx:g} n={n} gradient={a.gradient} continuity={a.continuity}: T = {T:.5f} s, "
+              f"{T / T0 - 1:+.2%} vs thin plate (overlap with the beam mode {ov:.3f})")
+        if a.spectrum:
+            A = operator(dx, a.case == "clamped", a.h_over_dx, a.gradient, a.continuity, a.min_shepard)[0]
+            lam = np.linalg.eigvals(A.toarray()).astype(complex)
+            print(f"    highest frequency {np.sqrt(lam).real.max():.4g} rad/s, fastest growth {np.abs(np.sqrt(lam).imag).max():.3g} 1/s")
