@@ -143,8 +143,9 @@ def _plate_period(tmp_path, dx: float) -> float:
 def test_cantilever_plate_period(tmp_path):
     """Gray et al. (2001) plate, V_f = 0.01: thin-plate theory T = 0.2540 s (Euler-Bernoulli, plane strain).
 
-    Measured today with corrected kernel gradients: 7.4 % long at dx = 0.002 (10 particles through the
-    thickness), more at dx = 0.004; the issue's 5 % needs dx <= 0.001 (see docs/accuracy.md)."""
+    Measured with corrected kernel gradients: 7.2-7.4 % long at dx = 0.002 (10 particles through the
+    thickness), more at dx = 0.004. The issue's 5 % is missed: 4.6 % of it is the spatial operator
+    (plate_modes_linear.py), about 2.5 % the alpha = 1 viscosity Heun's method needs (docs/validation.md)."""
     from sphcore.analytic import cantilever_period
 
     theory = cantilever_period(2.0e6, 0.3975, 1000.0, 0.02, 0.2)
