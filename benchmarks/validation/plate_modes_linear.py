@@ -9,7 +9,7 @@ viscosity, artificial stress and XSPH do not enter at linear order (the first da
 quadratic in the state or move only positions).
 
     .venv/bin/pip install scipy   # not pinned by the project, like plate_modes_fem.py's scikit-fem
-    .venv/bin/python benchmarks/validation/plate_modes_linear.py clamped|free [DX ...] [--gradient none|first|quadratic]
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_linear.py clamped|free [DX ...] [--gradient none|first|quadratic]
         [--continuity standard|corrected] [--min-shepard S] [--spectrum]
 
 --spectrum also prints the highest frequency and the fastest growth rate (imaginary part of sqrt(eigenvalue))
@@ -25,13 +25,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 from scipy.spatial import cKDTree
 
+from sphcore.analytic import CANTILEVER_KL, cantilever_period
+from sphcore.corrections import QUAD_MIN_SHEPARD
+from sphcore.kernels import KERNELS, cubic_spline_dwdq, cubic_spline_w
+from sphcore.particles import cantilever_mode
+
 K, MU, RHO, L, H, CLAMP = 3.252e6, 7.1582e5, 1000.0, 0.2, 0.02, 0.05
-
-
-def cubic(q):
-    w = np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))
-    dw = np.where(q < 1, -3 * q + 2.25 * q**2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0))
-    return w, dw
+FREE_KL = 4.73004074  # first root of cos(b) cosh(b) = 1: k L of the first free-free mode
+SIGMA = KERNELS["cubic_spline"].sigma[2]
 
 
 def lattice(dx, clamped):
@@ -47,10 +48,10 @@ def lattice(dx, clamped):
     return pos, fixed
 
 
-def pair_weights(pos, dx, hdx, gradient, min_shepard=2.0 / 3.0):
+def pair_weights(pos, dx, hdx, gradient, min_shepard=QUAD_MIN_SHEPARD):
     """Per-pair gradient weights g_ij (without V_j) of the scheme, the pair list and the divergence weights."""
     h = hdx * dx
-    sigma = 10.0 / (7.0 * math.pi * h * h)
+    sigma = SIGMA / (h * h)
     V = dx * dx
     tree = cKDTree(pos)
     pr = np.array(sorted(tree.query_pairs(2 * h)))
@@ -58,9 +59,8 @@ def pair_weights(pos, dx, hdx, gradient, min_shepard=2.0 / 3.0):
     J = np.concatenate([pr[:, 1], pr[:, 0]])
     d = pos[J] - pos[I]  # x_j - x_i
     r = np.linalg.norm(d, axis=1)
-    w, dw = cubic(r / h)
-    w *= sigma
-    gradw = -(d / r[:, None]) * (sigma * dw / h)[:, None]  # grad_i W_ij
+    w = sigma * np.vectorize(cubic_spline_w)(r / h)
+    gradw = -(d / r[:, None]) * (sigma * np.vectorize(cubic_spline_dwdq)(r / h) / h)[:, None]  # grad_i W_ij
     n = len(pos)
     if gradient == "none":
         return I, J, gradw, gradw
@@ -70,15 +70,16 @@ def pair_weights(pos, dx, hdx, gradient, min_shepard=2.0 / 3.0):
     if gradient == "first":
         g = np.einsum("pab,pb->pa", np.linalg.inv(M)[I], gradw)
         return I, J, g, gradw
-    # quadratic: test functions psi = (grad W, W q), unknowns (grad f, Hessian) with p = (d, q), q = (dx^2/2, dx dy, dy^2/2)
-    q = np.column_stack([d[:, 0] ** 2 / 2, d[:, 0] * d[:, 1], d[:, 1] ** 2 / 2]) / h  # scaled by 1/h
-    psi = np.column_stack([gradw, w[:, None] * q / h])
-    p = np.column_stack([d, q * h])
+    # quadratic: test functions psi = (grad W, W q / h^2), unknowns (grad f, Hessian) with basis p = (d, q),
+    # q = (dx^2/2, dx dy, dy^2/2); the 1/h^2 only scales the rows (sphcore.corrections does the same)
+    q = np.column_stack([d[:, 0] ** 2 / 2, d[:, 0] * d[:, 1], d[:, 1] ** 2 / 2])
+    psi = np.column_stack([gradw, w[:, None] * q / h**2])
+    p = np.column_stack([d, q])
     Mq = np.zeros((n, 5, 5))
     np.add.at(Mq, I, V * psi[:, :, None] * p[:, None, :])
     A = np.linalg.inv(Mq)[:, :2, :]
     # edges and corners (Shepard sum below min_shepard; sphcore.corrections.QUAD_MIN_SHEPARD) keep first order
-    shep = V * (sigma + np.bincount(I, weights=w, minlength=n))  # W(0) = sigma for the cubic spline
+    shep = V * (sigma * cubic_spline_w(0.0) + np.bincount(I, weights=w, minlength=n))
     low = shep < min_shepard
     A[low] = 0.0
     A[low, :, :2] = np.linalg.inv(Mq[low, :2, :2])
@@ -86,7 +87,7 @@ def pair_weights(pos, dx, hdx, gradient, min_shepard=2.0 / 3.0):
     return I, J, g, gradw
 
 
-def operator(dx, clamped=True, hdx=1.3, gradient="first", continuity="standard", min_shepard=2.0 / 3.0):
+def operator(dx, clamped=True, hdx=1.3, gradient="first", continuity="standard", min_shepard=QUAD_MIN_SHEPARD):
     """(A, positions, fixed mask): u'' = -A u over the free particles' displacements [u_x..., u_y...]."""
     pos, fixed = lattice(dx, clamped)
     n = len(pos)
@@ -138,10 +139,8 @@ def operator(dx, clamped=True, hdx=1.3, gradient="first", continuity="standard",
     return A[free][:, free], pos, fixed
 
 
-def period(dx, clamped=True, hdx=1.3, gradient="first", continuity="standard", min_shepard=2.0 / 3.0):
-    """First bending period of the discrete operator, its particle count and overlap with the beam mode."""
-    A, pos, fixed = operator(dx, clamped, hdx, gradient, continuity, min_shepard)
-    n = len(pos)
+def period(A, pos, fixed, clamped):
+    """First bending period of the discrete operator ``A`` and the overlap of its mode with the beam's."""
     vals, vecs = sla.eigs(A, k=12, sigma=-1.0, which="LM")
     # the first bending mode: the eigenvector closest to the beam's mode shape (spurious near-zero-energy
     # modes of an uncorrected scheme can lie below it)
@@ -149,27 +148,24 @@ def period(dx, clamped=True, hdx=1.3, gradient="first", continuity="standard", m
     target = np.concatenate([np.zeros(len(xf)), beam_shape(xf, clamped)])
     overlap = np.abs(target @ vecs) / (np.linalg.norm(target) * np.linalg.norm(vecs, axis=0))
     k = int(np.argmax(overlap))
-    return 2 * math.pi / math.sqrt(vals[k].real), n, float(overlap[k])
+    return 2 * math.pi / math.sqrt(vals[k].real), float(overlap[k])
 
 
 def beam_shape(x, clamped):
-    """Euler-Bernoulli first mode: clamped at x = 0 (beta L = 1.875) or free-free about x = 0 (4.730)."""
+    """Euler-Bernoulli first mode (any scale): clamped at x = 0 or free-free about x = 0."""
     if clamped:
-        b = 1.87510407 / L
-        s = (math.cosh(b * L) + math.cos(b * L)) / (math.sinh(b * L) + math.sin(b * L))
-        return np.cosh(b * x) - np.cos(b * x) - s * (np.sinh(b * x) - np.sin(b * x))
-    b = 4.73004074 / L
+        return cantilever_mode(x, L)
+    b = FREE_KL / L
     xi = x + L / 2
     s = (math.cosh(b * L) - math.cos(b * L)) / (math.sinh(b * L) - math.sin(b * L))
     return np.cosh(b * xi) + np.cos(b * xi) - s * (np.sinh(b * xi) + np.sin(b * xi))
 
 
 def theory(clamped):
+    """Thin-plate period; the free-free mode is the clamped formula's at the length with the same k."""
     E = 9 * K * MU / (3 * K + MU)
     nu = (3 * K - 2 * MU) / (2 * (3 * K + MU))
-    bl = 1.87510407 if clamped else 4.73004074
-    k = bl / L
-    return 2 * math.pi / math.sqrt(E * H**2 * k**4 / (12 * RHO * (1 - nu**2)))
+    return cantilever_period(E, nu, RHO, H, L if clamped else L * CANTILEVER_KL / FREE_KL)
 
 
 if __name__ == "__main__":
@@ -179,15 +175,15 @@ if __name__ == "__main__":
     ap.add_argument("--gradient", default="first", choices=["none", "first", "quadratic"])
     ap.add_argument("--continuity", default="standard", choices=["standard", "corrected"])
     ap.add_argument("--h-over-dx", type=float, default=1.3)
-    ap.add_argument("--min-shepard", type=float, default=2.0 / 3.0)
+    ap.add_argument("--min-shepard", type=float, default=QUAD_MIN_SHEPARD)
     ap.add_argument("--spectrum", action="store_true")
     a = ap.parse_args()
     T0 = theory(a.case == "clamped")
     for dx in a.dx:
-        T, n, ov = period(dx, a.case == "clamped", a.h_over_dx, a.gradient, a.continuity, a.min_shepard)
-        print(f"{a.case} dx={dx:g} n={n} gradient={a.gradient} continuity={a.continuity}: T = {T:.5f} s, "
+        A, pos, fixed = operator(dx, a.case == "clamped", a.h_over_dx, a.gradient, a.continuity, a.min_shepard)
+        T, ov = period(A, pos, fixed, a.case == "clamped")
+        print(f"{a.case} dx={dx:g} n={len(pos)} gradient={a.gradient} continuity={a.continuity}: T = {T:.5f} s, "
               f"{T / T0 - 1:+.2%} vs thin plate (overlap with the beam mode {ov:.3f})")
         if a.spectrum:
-            A = operator(dx, a.case == "clamped", a.h_over_dx, a.gradient, a.continuity, a.min_shepard)[0]
             lam = np.linalg.eigvals(A.toarray()).astype(complex)
             print(f"    highest frequency {np.sqrt(lam).real.max():.4g} rad/s, fastest growth {np.abs(np.sqrt(lam).imag).max():.3g} 1/s")

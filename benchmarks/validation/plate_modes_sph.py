@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sphcore.particles import cantilever_mode
 from sphcore.runner import setup
 from sphcore.schema import Scenario
 
@@ -73,19 +74,23 @@ def first_mode_period(dx: float, free: bool, opts: dict) -> dict:
     k = beta / L
     if free:
         sg = (math.cosh(beta) - math.cos(beta)) / (math.sinh(beta) - math.sin(beta))
-        a["v"][:, 1] = 0.05 * (np.cosh(k * s) + np.cos(k * s) - sg * (np.sinh(k * s) + np.sin(k * s))) / 2.0
-        a["v"][:, 0] = 0.0
-    if opts.get("sections") == "1":  # Euler-Bernoulli kinematics: v_x = -y d(v_y)/dx, no shear in the start
-        from sphcore.particles import cantilever_mode
 
-        moving = (a["x"][:, 0] > 0.0) if not free else np.ones(len(s), bool)
+        def mode(z):  # v_y of the free-free start
+            return 0.025 * (np.cosh(k * z) + np.cos(k * z) - sg * (np.sinh(k * z) + np.sin(k * z)))
+
+        a["v"][:, 1] = mode(s)
+        a["v"][:, 0] = 0.0
+        moving = np.ones(len(s), bool)
+    else:
+        tipv = next(b for b in sc.bodies if b.name == "plate").velocity_mode.tip_velocity
+
+        def mode(z):  # v_y of the clamped start, as the scenario's velocity_mode sets it
+            return cantilever_mode(z, L) * tipv
+
+        moving = a["x"][:, 0] > 0.0
+    if opts.get("sections") == "1":  # Euler-Bernoulli kinematics: v_x = -y d(v_y)/dx, no shear in the start
         e = 1e-7
-        if free:
-            f = lambda z: (np.cosh(k * z) + np.cos(k * z) - sg * (np.sinh(k * z) + np.sin(k * z))) * 0.025  # noqa: E731
-        else:
-            tipv = next(b for b in sc.bodies if b.name == "plate").velocity_mode.tip_velocity
-            f = lambda z: cantilever_mode(z, L) * tipv  # noqa: E731
-        a["v"][moving, 0] = -a["x"][moving, 1] * (f(s[moving] + e) - f(s[moving] - e)) / (2 * e)
+        a["v"][moving, 0] = -a["x"][moving, 1] * (mode(s[moving] + e) - mode(s[moving] - e)) / (2 * e)
     lam = K - 2 * MU / 3
     Ep = 4 * MU * (lam + MU) / (lam + 2 * MU)  # plane-strain plate modulus E / (1 - nu^2)
     thin = 2 * math.pi / math.sqrt(Ep * H * H * k**4 / (12 * RHO))

@@ -557,24 +557,26 @@ def generate(plan: Plan) -> str:
         for a in C:
             s(f"dvdt[i, {a}] = acc{a}" + (f" + {g[a]}" if plan.gravity else ""))
             s(f"dxdt[i, {a}] = vi{a}" + (f" + xsph_eps * xs{a}" if plan.xsph else ""))
-        s("drhodt[i] = rhoi * drho", "dedt[i] = de", "nnb[i] = count", "rmin[i] = qmin", "mumax[i] = mu_max")
-        if plan.variable_h:
-            # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
-            s(f"dhdt[i] = -hi * drho / {D}.0")
+
+        def density_rate():
+            s("drhodt[i] = rhoi * drho")
+            if plan.variable_h:
+                # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
+                s(f"dhdt[i] = -hi * drho / {D}.0")
+
+        if not plan.quadratic_correction:
+            density_rate()
+        s("dedt[i] = de", "nnb[i] = count", "rmin[i] = qmin", "mumax[i] = mu_max")
         if plan.needs_velocity_gradient and plan.strength:
-            if plan.quadratic_correction:
-                # L_ab = sum_c l_ac kgc_bc + sum_m lq_am kgq_bm (kgc is not symmetric here)
-                nq = len(QUAD[D])
+            if plan.kernel_gradient_correction:
+                # L <- l M^-1; the second-order weights add the quadratic sums, L_ab = sum_c l_ac kgc_bc +
+                # sum_m lq_am kgq_bm (their kgc is not symmetric: its transpose is applied)
+                nq = len(QUAD[D]) if plan.quadratic_correction else 0
                 for a in C:
                     for b in C:
-                        s(f"a{a}{b} = " + " + ".join([f"l{a}{c} * kgc[i, {b}, {c}]" for c in C] + [f"lq{a}{m_} * kgq[i, {b}, {m_}]" for m_ in range(nq)]))
-                for a in C:
-                    for b in C:
-                        s(f"l{a}{b} = a{a}{b}")
-            elif plan.kernel_gradient_correction:
-                for a in C:
-                    for b in C:
-                        s(f"a{a}{b} = " + " + ".join(f"l{a}{c} * kgc[i, {c}, {b}]" for c in C))
+                        terms = [f"l{a}{c} * kgc[i, {b}, {c}]" if nq else f"l{a}{c} * kgc[i, {c}, {b}]" for c in C]
+                        terms += [f"lq{a}{m_} * kgq[i, {b}, {m_}]" for m_ in range(nq)]
+                        s(f"a{a}{b} = " + " + ".join(terms))
                 for a in C:
                     for b in C:
                         s(f"l{a}{b} = a{a}{b}")
@@ -586,9 +588,8 @@ def generate(plan: Plan) -> str:
             if plan.quadratic_correction:
                 # drho/dt = -rho tr(L) with the same weights: the linearised operator is then B^T C B, symmetric
                 # (with the plain continuity sum the quadratic weights have growing modes, docs/physics.md 4)
-                s("drho = -(" + " + ".join(f"l{a}{a}" for a in C) + ")", "drhodt[i] = rhoi * drho")
-                if plan.variable_h:
-                    s(f"dhdt[i] = -hi * drho / {D}.0")
+                s("drho = -(" + " + ".join(f"l{a}{a}" for a in C) + ")")
+                density_rate()
         _emit_kinematic_hold(s, plan, C)
         s.dedent(2)
         s("")

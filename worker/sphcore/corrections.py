@@ -62,7 +62,7 @@ def _gradient_rows_of_inverse(M, n, D, w, out):
 #: Shepard sum sum_j V_j W_ij (self included) below which a particle keeps the first-order weights. On a
 #: cubic-spline lattice (h = 1.3 dx) it is 1.00 inside, 0.76 on a face, 0.58 at a 2D corner or 3D edge and 0.45
 #: at a 3D corner. Edges and corners have few neighbours on one side, and their quadratic weights are large:
-#: in the linearised Gray plate they raise the highest frequency 4.7x above the first-order scheme's (2.4x
+#: in the linearised Gray plate (dx = 2 mm) they raise the highest frequency 4.7x above the first-order scheme's (2.4x
 #: with them excluded), which the Courant step does not follow (benchmarks/validation/plate_modes_linear.py).
 QUAD_MIN_SHEPARD = 2.0 / 3.0
 
@@ -74,8 +74,7 @@ def gradient_weights(M, D, ih3, kgc_i, kgq_i, quadratic, w, out):
     kgc_i[b, c] = (M^-1)[b, c] and kgq_i[b, m] = (M^-1)[b, D + m] / h^3 (the 1/h of the scaled gradient
     unknown times the 1/h^2 of the quadratic test functions).  Without ``quadratic``, or where M is singular,
     the particle takes the first-order weights of the gradient block (Bonet & Lok 1999), and where that is
-    singular too, plain SPH (identity): returns 2, 1 or 0, the order reached.  w (n, n + D) and out (D, n)
-    are work arrays.
+    singular too, plain SPH (identity).  w (n, n + D) and out (D, n) are work arrays.
     """
     n = M.shape[0]
     if quadratic and _gradient_rows_of_inverse(M, n, D, w, out):
@@ -84,7 +83,7 @@ def gradient_weights(M, D, ih3, kgc_i, kgq_i, quadratic, w, out):
                 kgc_i[b, c] = out[b, c]
             for m in range(n - D):
                 kgq_i[b, m] = out[b, D + m] * ih3
-        return 2
+        return
     for b in range(D):
         for m in range(n - D):
             kgq_i[b, m] = 0.0
@@ -92,8 +91,7 @@ def gradient_weights(M, D, ih3, kgc_i, kgq_i, quadratic, w, out):
         for b in range(D):
             for c in range(D):
                 kgc_i[b, c] = out[b, c]
-        return 1
+        return
     for b in range(D):
         for c in range(D):
             kgc_i[b, c] = 1.0 if b == c else 0.0
-    return 0

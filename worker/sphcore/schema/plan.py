@@ -129,7 +129,7 @@ def resolve_plan(sc: Scenario) -> Plan:
         uniform_h=not sc.resolution.variable_h and len({b.dx or sc.resolution.dx for b in sc.bodies}) == 1,
         velocity_gradient_correction=ph.velocity_gradient_correction or ph.kernel_gradient_correction,
         kernel_gradient_correction=ph.kernel_gradient_correction,
-        correction_order=ph.correction_order if ph.kernel_gradient_correction else 1,
+        correction_order=ph.correction_order,
         walls=bool(sc.boundaries.walls),
         kinematic=any(b.motion == "kinematic" for b in sc.bodies),
         periodic=sc.boundaries.periodic_x is not None,
