@@ -10,11 +10,12 @@ quadratic in the state or move only positions).
 
     .venv/bin/pip install scipy   # not pinned by the project, like plate_modes_fem.py's scikit-fem
     NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_linear.py clamped|free [DX ...] [--gradient none|first|quadratic]
-        [--continuity standard|corrected] [--min-shepard S] [--spectrum]
+        [--continuity standard|corrected] [--min-shepard S] [--spectrum] [--check-code]
 
 --spectrum also prints the highest frequency and the fastest growth rate (imaginary part of sqrt(eigenvalue))
 of the dense operator: a symmetric operator (same weights in the stress divergence, the velocity gradient and
-the density rate) has none.
+the density rate) has none. --check-code compares this script's velocity gradient and density rate with the
+generated loop's (clamped example, random velocities): the largest difference relative to the largest value.
 """
 
 import argparse
@@ -161,6 +162,32 @@ def beam_shape(x, clamped):
     return np.cosh(b * xi) + np.cos(b * xi) - s * (np.sinh(b * xi) + np.sin(b * xi))
 
 
+def check_code(dx, gradient):
+    """Relative differences of gradv and drho/dt between this model and the generated loop (random v)."""
+    from plate_modes_sph import scene
+    from sphcore.runner import setup
+
+    order = "2" if gradient == "quadratic" else "1"
+    sim = setup(scene(dx, False, {"alpha": "0", "beta": "0", "artificial_stress": "0", "order": order}))
+    a = sim.arrays
+    pos, _ = lattice(dx, True)
+    idx = cKDTree(pos).query(a["x"])[1]  # code particle -> model particle
+    a["v"][:] = np.random.default_rng(1).normal(size=a["v"].shape)
+    sim.evaluate()
+    I, J, g, gradw = pair_weights(pos, dx, 1.3, gradient)
+    v = np.zeros((len(pos), 2))
+    v[idx] = a["v"]
+    V = dx * dx
+    grad = np.zeros((len(pos), 2, 2))
+    np.add.at(grad, I, V * (v[J] - v[I])[:, :, None] * g[:, None, :])
+    gd = g if gradient == "quadratic" else gradw  # order 2 takes -rho tr L, order 1 the continuity sum
+    div = np.zeros(len(pos))
+    np.add.at(div, I, V * np.sum((v[J] - v[I]) * gd, axis=1))
+    drho = -RHO * div[idx]
+    return (np.abs(a["gradv"] - grad[idx]).max() / np.abs(grad).max(),
+            np.abs(a["drhodt"] - drho).max() / np.abs(drho).max())
+
+
 def theory(clamped):
     """Thin-plate period; the free-free mode is the clamped formula's at the length with the same k."""
     E = 9 * K * MU / (3 * K + MU)
@@ -177,6 +204,7 @@ if __name__ == "__main__":
     ap.add_argument("--h-over-dx", type=float, default=1.3)
     ap.add_argument("--min-shepard", type=float, default=QUAD_MIN_SHEPARD)
     ap.add_argument("--spectrum", action="store_true")
+    ap.add_argument("--check-code", action="store_true")
     a = ap.parse_args()
     T0 = theory(a.case == "clamped")
     for dx in a.dx:
@@ -187,3 +215,6 @@ if __name__ == "__main__":
         if a.spectrum:
             lam = np.linalg.eigvals(A.toarray()).astype(complex)
             print(f"    highest frequency {np.sqrt(lam).real.max():.4g} rad/s, fastest growth {np.abs(np.sqrt(lam).imag).max():.3g} 1/s")
+        if a.check_code:
+            eg, er = check_code(dx, a.gradient)
+            print(f"    against the generated loop: velocity gradient {eg:.1e}, density rate {er:.1e} (relative)")
