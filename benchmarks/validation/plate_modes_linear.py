@@ -10,12 +10,14 @@ quadratic in the state or move only positions).
 
     .venv/bin/pip install scipy   # not pinned by the project, like plate_modes_fem.py's scikit-fem
     NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation/plate_modes_linear.py clamped|free [DX ...] [--gradient none|first|quadratic]
-        [--continuity standard|corrected] [--min-shepard S] [--spectrum] [--check-code]
+        [--continuity standard|corrected] [--min-shepard S] [--spectrum] [--check-code] [--crossing]
 
 --spectrum also prints the highest frequency and the fastest growth rate (imaginary part of sqrt(eigenvalue))
 of the dense operator: a symmetric operator (same weights in the stress divergence, the velocity gradient and
 the density rate) has none. --check-code compares this script's velocity gradient and density rate with the
 generated loop's (clamped example, random velocities): the largest difference relative to the largest value.
+--crossing measures the operator's period the way plate_modes_sph.py does (4 x the first zero crossing of the
+tip velocity after the beam-mode start), by modal superposition (dense, 2 mm in a minute).
 """
 
 import argparse
@@ -31,7 +33,7 @@ from sphcore.corrections import QUAD_MIN_SHEPARD
 from sphcore.kernels import KERNELS, cubic_spline_dwdq, cubic_spline_w
 from sphcore.particles import cantilever_mode
 
-K, MU, RHO, L, H, CLAMP = 3.252e6, 7.1582e5, 1000.0, 0.2, 0.02, 0.05
+K, MU, RHO, L, H, CLAMP = 3.252e6, 7.1582e5, 1000.0, 0.2, 0.02, 0.048
 FREE_KL = 4.73004074  # first root of cos(b) cosh(b) = 1: k L of the first free-free mode
 SIGMA = KERNELS["cubic_spline"].sigma[2]
 
@@ -188,6 +190,27 @@ def check_code(dx, gradient):
             np.abs(a["drhodt"] - drho).max() / np.abs(drho).max())
 
 
+def quarter_crossing_period(A, pos, fixed, clamped):
+    """4 x the first zero crossing of the mean tip velocity for the time-domain start (v_y = beam mode, u = 0),
+    by modal superposition of the dense operator: what plate_modes_sph.py measures, without time stepping,
+    viscosity or artificial stress. Growing modes (a non-symmetric operator) are left out of the start."""
+    import scipy.linalg as la
+
+    lam, vecs = la.eig(A.toarray())
+    om = np.sqrt(lam.astype(complex))
+    xf = pos[~fixed]
+    nf = len(xf)
+    coef = la.solve(vecs, np.concatenate([np.zeros(nf), beam_shape(xf[:, 0], clamped)]))
+    coef[np.abs(om.imag) > 1.0] = 0.0
+    tip = np.concatenate([np.zeros(nf, bool), xf[:, 0] > xf[:, 0].max() - 1e-9])
+    tipv = vecs[tip].mean(axis=0) * coef
+    T0 = theory(clamped)
+    t = np.linspace(0.15, 0.35, 2001) * T0
+    v = np.real(np.cos(np.outer(t, om)) @ tipv)
+    k = int(np.nonzero(np.sign(v[:-1]) != np.sign(v[1:]))[0][0])
+    return 4.0 * (t[k] + (t[k + 1] - t[k]) * v[k] / (v[k] - v[k + 1]))
+
+
 def theory(clamped):
     """Thin-plate period; the free-free mode is the clamped formula's at the length with the same k."""
     E = 9 * K * MU / (3 * K + MU)
@@ -205,6 +228,7 @@ if __name__ == "__main__":
     ap.add_argument("--min-shepard", type=float, default=QUAD_MIN_SHEPARD)
     ap.add_argument("--spectrum", action="store_true")
     ap.add_argument("--check-code", action="store_true")
+    ap.add_argument("--crossing", action="store_true")
     a = ap.parse_args()
     T0 = theory(a.case == "clamped")
     for dx in a.dx:
@@ -215,6 +239,9 @@ if __name__ == "__main__":
         if a.spectrum:
             lam = np.linalg.eigvals(A.toarray()).astype(complex)
             print(f"    highest frequency {np.sqrt(lam).real.max():.4g} rad/s, fastest growth {np.abs(np.sqrt(lam).imag).max():.3g} 1/s")
+        if a.crossing:
+            Tc = quarter_crossing_period(A, pos, fixed, a.case == "clamped")
+            print(f"    as the time domain measures it (4 x first tip-velocity crossing): {Tc / T0 - 1:+.2%}")
         if a.check_code:
             eg, er = check_code(dx, a.gradient)
             print(f"    against the generated loop: velocity gradient {eg:.1e}, density rate {er:.1e} (relative)")

@@ -8,7 +8,7 @@ sensitivity to resolution and to each option is cheap to map; compare with plate
 
 keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), order (1/2: physics.correction_order), sections (1: start with
 v_x = -y dv_y/dx too), alpha, beta, balsara (0/1), scheme, courant, xsph (epsilon),
-artificial_stress (0: off), tip (clamped only: first-mode tip speed, m/s). A clamped run takes a few minutes.
+artificial_stress (epsilon, 0: off), as_pairs (all/closer), tip (clamped only: first-mode tip speed, m/s). A clamped run takes a few minutes.
 """
 
 import json
@@ -50,9 +50,13 @@ def scene(dx: float, free: bool, opts: dict) -> Scenario:
             av["balsara"] = v == "1"
         elif k == "xsph":
             phys["xsph"] = {"kind": "none"} if float(v) == 0.0 else {"kind": "xsph", "epsilon": float(v)}
-        elif k == "artificial_stress":
-            if v == "0":
+        elif k == "artificial_stress":  # 0: off, else its epsilon
+            if float(v) == 0.0:
                 phys["artificial_stress"] = {"kind": "none"}
+            else:
+                phys["artificial_stress"]["epsilon"] = float(v)
+        elif k == "as_pairs":  # artificial_stress.pairs: all | closer
+            phys["artificial_stress"]["pairs"] = v
         elif k == "tip":  # clamped plate: tip speed of the first-mode start [m/s] (shipped 0.5703, V_f = 0.01)
             next(b for b in d["bodies"] if b["name"] == "plate")["velocity_mode"]["tip_velocity"] = float(v)
         else:

@@ -292,3 +292,38 @@ def test_correction_order_2_needs_the_kernel_gradient_correction():
             "physics": {"correction_order": 2}, "resolution": {"dx": 0.1}, "time": {"t_end": 1e-3},
             "output": {"snapshot_interval": 1e-3},
         })
+
+
+def _tension_box(artificial_stress: dict):
+    """The plate's scheme (corrected kernel gradients) on a lattice in tension sigma_xx = 1e6 (1 + 10 x) Pa."""
+    sc = Scenario.model_validate({
+        "dim": 2,
+        "materials": {"m": ELASTIC},
+        "bodies": [{"name": "b", "material": "m", "shape": {"kind": "box", "min": [0.0, 0.0], "max": [0.1, 0.05]}}],
+        "physics": {"artificial_viscosity": {"kind": "none"}, "kernel_gradient_correction": True,
+                    "artificial_stress": artificial_stress},
+        "resolution": {"dx": 0.0025}, "time": {"t_end": 1e-3}, "output": {"snapshot_interval": 1e-3},
+    })
+    sim = setup(sc)
+    a = sim.arrays
+    x = a["x"]
+    a["S"][:, 0, 0] = 1e6 * (1.0 + 10.0 * x[:, 0])  # S_yy = 0, so sigma_xx > 0 is the one tensile principal stress
+    sim.evaluate()
+    reach = 2 * 2.0 * 1.3 * 0.0025
+    inner = np.all((x > reach) & (x < np.array([0.1, 0.05]) - reach), axis=1)
+    return a["dvdt"][inner, 0]
+
+
+def test_artificial_stress_on_closer_pairs_only_leaves_smooth_tension_alone():
+    """Monaghan's f^n (R_i + R_j) acts on the undeformed lattice too: for a smooth tension field it adds
+    -eps phi div(sigma+) with phi the nearest neighbours' share of the kernel moment, i.e. it softens tension
+    (here d(sigma_xx)/dx = 1e7 Pa/m must give a_x = 1e4 m/s^2; measured 12.5 % less). pairs = "closer" weights
+    the pair by f^n - 1 inside the initial spacing and not at all outside it: zero on the lattice."""
+    bare = _tension_box({"kind": "none"})
+    np.testing.assert_allclose(bare, 1e4, rtol=1e-9)  # the corrected stress divergence is linear-exact
+    closer = _tension_box({"kind": "monaghan_gray", "epsilon": 0.3, "n": 4, "pairs": "closer"})
+    np.testing.assert_allclose(closer, bare, rtol=1e-12)
+    every = _tension_box({"kind": "monaghan_gray", "epsilon": 0.3, "n": 4})
+    softening = 1.0 - np.mean(every) / 1e4
+    print(f"literature artificial stress softens the tension force by {softening:.1%}")
+    assert 0.05 < softening < 0.2

@@ -95,9 +95,11 @@ def test_prestressed_disc_rigid_rotation_keeps_invariants_and_turns_the_stress(t
     np.testing.assert_allclose(np.abs(mid[:, 0, 1]), s_ref, rtol=0.01)
 
 
-def test_impact_conserves_linear_momentum_to_round_off(tmp_path):
+@pytest.mark.parametrize("scheme", ["predictor_corrector", "leapfrog"])
+def test_impact_conserves_linear_momentum_to_round_off(tmp_path, scheme):
     """Two elastic discs collide off-centre: linear momentum to round-off; angular momentum within 1 %
-    (the tensor-stress SPH form is not exactly torque-free; measured 0.46 % over the contact)."""
+    (the tensor-stress SPH form is not exactly torque-free; measured 0.46 % over the contact), with either
+    integrator (both kick every particle by sums of antisymmetric pair forces)."""
     sc = Scenario.model_validate(
         {
             "dim": 2,
@@ -107,6 +109,7 @@ def test_impact_conserves_linear_momentum_to_round_off(tmp_path):
                 {"name": "b", "material": "rock", "shape": {"kind": "sphere", "center": [0.021, -0.005], "radius": 0.02}, "velocity": [-300.0, 0.0]},
             ],
             "resolution": {"dx": 0.002},
+            "integrator": {"scheme": scheme},
             "time": {"t_end": 2e-5},
             "output": {"snapshot_interval": 1e-5},
         }
@@ -143,9 +146,10 @@ def _plate_period(tmp_path, dx: float) -> float:
 def test_cantilever_plate_period(tmp_path):
     """Gray et al. (2001) plate, V_f = 0.01: thin-plate theory T = 0.2540 s (Euler-Bernoulli, plane strain).
 
-    Measured with corrected kernel gradients: 7.2-7.4 % long at dx = 0.002 (10 particles through the
-    thickness), more at dx = 0.004. The issue's 5 % is missed: 4.6 % of it is the spatial operator
-    (plate_modes_linear.py), about 2.5 % the alpha = 1 viscosity Heun's method needs (docs/validation.md)."""
+    Measured with corrected kernel gradients and the artificial stress on closer-than-spacing pairs only:
+    +4.1 % at dx = 0.002 (10 particles through the thickness; the linearised operator alone gives +4.4 %
+    for this start and measurement), +18.1 % at dx = 0.004. With Monaghan's artificial stress on every pair
+    it is +7.2 %: that form softens the tensile side by 12.5 % (docs/validation.md, cantilever)."""
     from sphcore.analytic import cantilever_period
 
     theory = cantilever_period(2.0e6, 0.3975, 1000.0, 0.02, 0.2)
@@ -153,5 +157,5 @@ def test_cantilever_plate_period(tmp_path):
     coarse = _plate_period(tmp_path, 0.004)
     err_fine, err_coarse = fine / theory - 1.0, coarse / theory - 1.0
     print(f"cantilever period: dx=0.004 {coarse:.4f} s ({err_coarse:+.1%}), dx=0.002 {fine:.4f} s ({err_fine:+.1%}), theory {theory:.4f} s")
-    assert 0.0 < err_fine < 0.10
+    assert 0.0 < err_fine < 0.05
     assert err_coarse > err_fine  # converging from above

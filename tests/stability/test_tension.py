@@ -24,10 +24,13 @@ def clumping(rd):
     return np.array(out)
 
 
-def _plate(tmp_path, with_stress: bool):
-    over = {} if with_stress else {"physics": {"artificial_stress": {"kind": "none"}}}
+def _plate(tmp_path, with_stress: bool, pairs: str = "all"):
+    if with_stress:
+        over = {"physics": {"artificial_stress": {"kind": "monaghan_gray", "epsilon": 0.3, "n": 4, "pairs": pairs}}}
+    else:
+        over = {"physics": {"artificial_stress": {"kind": "none"}}}
     sc = hard("plate_in_tension", **over)
-    return run(sc, tmp_path, f"plate_{with_stress}.h5")
+    return run(sc, tmp_path, f"plate_{with_stress}_{pairs}.h5")
 
 
 def test_plate_in_tension_with_artificial_stress_springs_back_without_clumping(tmp_path):
@@ -51,3 +54,14 @@ def test_plate_in_tension_without_artificial_stress_clumps(tmp_path):
     assert c[:, 1].max() > 0.2  # measured 0.27: a quarter of the particles pair up
     assert c[:, 0].min() < 0.25  # measured 0.12
     assert half[1] / half[0] - 1.0 > 0.08  # stays stretched (measured +11.6 %): the clumps act as cracks
+
+
+def test_artificial_stress_on_closer_pairs_only_does_not_stop_clumping_at_large_stretch(tmp_path):
+    """The limit of pairs = "closer" (the Gray plate's form, made for small-strain vibration): stretched 20 %,
+    the nearest pairs start beyond the initial spacing, where the term is zero, and they pair up before it
+    acts. Measured: 23 % of the particles clumped (27 % without artificial stress, 9 % with Monaghan's form)."""
+    result, rd = _plate(tmp_path, True, "closer")
+    assert result.status == "succeeded"
+    c = clumping(rd)
+    print("nn_min/dx", c[:, 0].min(), "clumped", c[:, 1].max())
+    assert c[:, 1].max() > 0.15

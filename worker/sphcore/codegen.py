@@ -713,6 +713,9 @@ def generate(plan: Plan) -> str:
     s.dedent(2)
     s("")
 
+    if plan.integrator == "leapfrog":
+        _emit_leapfrog_stages(s, state_args, evolved, components)
+
     s("@njit(parallel=True, cache=True)")
     s(f"def correct(t, final, {state_args}, {mat_args}, prm{wall_args}):")
     s.indent()
@@ -893,11 +896,27 @@ def generate(plan: Plan) -> str:
     s("steps = 0", "code = 0", "bad = -1")
     s("while steps < max_steps and t < t_stop * (1.0 - 1e-14) and t_stop - t > 1e-300:")
     s.indent()
-    s(f"rhs(t, {state_args}, {mat_args}, prm)")
+    if plan.integrator != "leapfrog":
+        s(f"rhs(t, {state_args}, {mat_args}, prm)")
+    # leapfrog: the rates are those of the current state (the previous step ends with them, Simulation.advance
+    # evaluates them on a fresh or restored state)
     s(f"dt = time_step({state_args}, {mat_args}, prm)")
     s("if dt < prm[P_DT_MIN] or not math.isfinite(dt):", "    code = 8", "    break")
     s("if t + dt > t_stop:", "    dt = t_stop - t", "elif t + 1.5 * dt > t_stop:", "    dt = 0.5 * (t_stop - t)")
-    if plan.integrator == "predictor_corrector":
+    if plan.integrator == "leapfrog":
+        # kick-drift-kick with the state variables (rho, e, S, h, D) drifted by their rates at the half step
+        s(f"leapfrog_open({state_args}, dt)")
+        s(f"correct(t + 0.5 * dt, False, {state_args}, {mat_args}, prm{wall_args})")
+        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
+        s(f"rhs(t + 0.5 * dt, {state_args}, {mat_args}, prm)")
+        s(f"leapfrog_drift({state_args}, dt)")
+        s(f"correct(t + dt, True, {state_args}, {mat_args}, prm{wall_args})")
+        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
+        s(f"rhs(t + dt, {state_args}, {mat_args}, prm)")
+        s(f"leapfrog_kick({state_args}, dt)")
+        s("t += dt")
+        s(f"correct(t, False, {state_args}, {mat_args}, prm{wall_args})")
+    elif plan.integrator == "predictor_corrector":
         # Heun: y* = y0 + dt f(y0); y1 = y0 + dt/2 (f(y0) + f(y*))
         s(f"save_start({state_args}, dt)")
         s(f"correct(t + dt, False, {state_args}, {mat_args}, prm{wall_args})")
@@ -911,8 +930,9 @@ def generate(plan: Plan) -> str:
         s("code, bad = positions_finite(x)", "if code != 0:", "    break")
         s(f"rhs(t + 0.5 * dt, {state_args}, {mat_args}, prm)")
         s(f"stage({state_args}, 0.0, dt)")
-    s("t += dt")
-    s(f"correct(t, True, {state_args}, {mat_args}, prm{wall_args})")
+    if plan.integrator != "leapfrog":
+        s("t += dt")
+        s(f"correct(t, True, {state_args}, {mat_args}, prm{wall_args})")
     s(f"record(hist[steps], t, dt, {state_args}, prm)")
     s("steps += 1")
     s(f"code, bad = guard({state_args}, prm)")
@@ -928,6 +948,61 @@ def generate(plan: Plan) -> str:
     s(f"    rhs(t, {state_args}, {mat_args}, prm)")
     s(f"    return time_step({state_args}, {mat_args}, prm)")
     return s.text()
+
+
+def _emit_leapfrog_stages(s: _Src, state_args: str, evolved: list, components) -> None:
+    """The three updates of the kick-drift-kick leapfrog (velocity Verlet; Verlet 1967, Swope et al. 1982).
+
+    The velocity is the only kicked variable. Positions and every rate-form state variable q (rho, e, S, h, D)
+    are drifted over the whole step by their rates at the half step, evaluated with the half-step velocity and
+    q predicted to the half step, so that for linear elasticity (S' = K v, v' = D S) the scheme is
+    Stoermer-Verlet in (S, v): no amplitude growth for omega dt < 2, where Heun's method grows by
+    (1 + (omega dt)^4 / 4)^(1/2) per step. The predicted q only enters rates that depend on q (the pdV and
+    shear heating, the Jaumann terms, damage growth); without it the heating would pair S(t) with v(t + dt/2)
+    and drain energy at O(dt) per step.
+    """
+    drifted = [e for e in evolved if e[0] not in ("x", "v")]
+    s("@njit(parallel=True, cache=True)")
+    s(f"def leapfrog_open({state_args}, dt):")
+    s.indent()
+    s("# y0 = y for every evolved array, a0 = a; half kick v = v0 + dt/2 a0, half drift x = x0 + dt/2 v and")
+    s("# q = q0 + dt/2 dq/dt for the drifted state q: the half step's rates see it time-centred")
+    s("for i in prange(x.shape[0]):")
+    s.indent()
+    for y, y0, f, f0 in evolved:
+        for k in components(y):
+            s(f"{y0}[{k}] = {y}[{k}]")
+    for y, y0, f, f0 in drifted:
+        for k in components(y):
+            s(f"{y}[{k}] += 0.5 * dt * {f}[{k}]")
+    for k in components("v"):
+        s(f"f_dvdt[{k}] = dvdt[{k}]", f"v[{k}] = v0[{k}] + 0.5 * dt * dvdt[{k}]", f"x[{k}] = x0[{k}] + 0.5 * dt * v[{k}]")
+    s.dedent(2)
+    s("")
+    s("@njit(parallel=True, cache=True)")
+    s(f"def leapfrog_drift({state_args}, dt):")
+    s.indent()
+    s("# full drift with the half-step rates (dx/dt includes XSPH); v = v0 + dt a0 predicts v(t + dt) for the")
+    s("# viscosity of the closing right-hand side")
+    s("for i in prange(x.shape[0]):")
+    s.indent()
+    for k in components("x"):
+        s(f"x[{k}] = x0[{k}] + dt * dxdt[{k}]", f"v[{k}] = v0[{k}] + dt * f_dvdt[{k}]")
+    for y, y0, f, f0 in drifted:
+        for k in components(y):
+            s(f"{y}[{k}] = {y0}[{k}] + dt * {f}[{k}]")
+    s.dedent(2)
+    s("")
+    s("@njit(parallel=True, cache=True)")
+    s(f"def leapfrog_kick({state_args}, dt):")
+    s.indent()
+    s("# v = v0 + dt/2 (a0 + a1), a1 from the drifted state")
+    s("for i in prange(x.shape[0]):")
+    s.indent()
+    for k in components("v"):
+        s(f"v[{k}] = v0[{k}] + 0.5 * dt * (f_dvdt[{k}] + dvdt[{k}])")
+    s.dedent(2)
+    s("")
 
 
 def symmetric_pairs(plan: Plan) -> bool:
@@ -1203,7 +1278,8 @@ def _pair_extra_stress(plan: Plan, C: range) -> list[str]:
 
 
 def _artificial_stress_factor(plan: Plan) -> list[str]:
-    """f_ij^n = (W(r)/W(dp_ij))^n, n integer: two squarings for n = 4 (every example), else repeated products.
+    """f_ij^n = (W(r)/W(dp_ij))^n, n integer: two squarings for n = 4 (every example), else repeated products;
+    pairs "closer": f^n - 1 where f > 1 (the pair is inside the initial spacing dp), else 0.
 
     With one h (one dx, so one initial spacing dp) for all particles W(dp_ij/h_ij) is the particle's own."""
     if plan.uniform_h:
@@ -1218,7 +1294,7 @@ def _artificial_stress_factor(plan: Plan) -> list[str]:
         "    fn = fw",
         "    for _ in range(as_n - 1):",
         "        fn *= fw",
-    ]
+    ] + (["fn = fn - 1.0 if fn > 1.0 else 0.0"] if plan.artificial_stress_pairs == "closer" else [])
 
 
 #: the index pairs (a <= b) of the quadratic monomials d_a d_b, per dimension

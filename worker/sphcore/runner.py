@@ -112,6 +112,7 @@ class Simulation:
     t: float = 0.0
     step: int = 0
     hist: np.ndarray = field(default_factory=lambda: np.zeros((0, len(HISTORY))))
+    rates_current: bool = False
 
     @property
     def n(self) -> int:
@@ -128,9 +129,15 @@ class Simulation:
 
     def evaluate(self) -> float:
         """One right-hand side at the current state (fills p, cs, derivatives); returns dt."""
+        self.rates_current = True
         return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
 
     def advance(self, max_steps: int, t_stop: float) -> tuple[int, int, int]:
+        """Up to ``max_steps`` steps towards ``t_stop``. The leapfrog loop starts from the rates of the current
+        state and ends every step with them; they are evaluated here first after setup or a restore (code that
+        writes into ``arrays`` by hand sets ``rates_current = False``)."""
+        if self.plan.integrator == "leapfrog" and not self.rates_current:
+            self.evaluate()
         numba.set_num_threads(threads_for(self.n))
         if len(self.hist) < max_steps:
             self.hist = np.zeros((max_steps, len(HISTORY)))
@@ -512,7 +519,7 @@ def _restore(sim: Simulation, path: Path) -> tuple[float, int, int]:
     for f, key in mapping.items():
         if key in a and f in st:
             a[key][:] = np.asarray(st[f])[order].astype(a[key].dtype)
-    sim.t, sim.step = t, step
+    sim.t, sim.step, sim.rates_current = t, step, False
     return t, step, k
 
 

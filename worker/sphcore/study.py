@@ -27,7 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from .schema.scenario import Scenario
 
 Kernel = Literal["cubic_spline", "wendland_c2", "wendland_c4", "quintic_spline"]
-Scheme = Literal["predictor_corrector", "rk2_midpoint"]
+Scheme = Literal["predictor_corrector", "rk2_midpoint", "leapfrog"]
 
 #: the axes in expansion order (the first varies slowest) and the table column each fills
 AXES = ("dx", "kernel", "h_over_dx", "courant", "av_alpha", "av_beta", "scheme")

@@ -43,6 +43,7 @@ class Plan(BaseModel):
     artificial_viscosity: bool
     balsara: bool
     artificial_stress: bool
+    artificial_stress_pairs: str  # "all" (Monaghan 2000), "closer" (only pairs inside the initial spacing), "" off
     xsph: bool
     gravity: bool
     density: str
@@ -122,6 +123,7 @@ def resolve_plan(sc: Scenario) -> Plan:
         artificial_viscosity=ph.artificial_viscosity.kind != "none",
         balsara=ph.artificial_viscosity.kind != "none" and ph.artificial_viscosity.balsara,
         artificial_stress=ph.artificial_stress.kind != "none",
+        artificial_stress_pairs=ph.artificial_stress.pairs if ph.artificial_stress.kind != "none" else "",
         xsph=ph.xsph.kind != "none",
         gravity=ph.gravity.kind != "none",
         density=ph.density,

@@ -356,6 +356,15 @@ class MonaghanGrayStress(Strict):
     kind: Literal["monaghan_gray"] = "monaghan_gray"
     epsilon: float = Field(0.3, gt=0.0, le=1.0, description="epsilon [-]")
     n: int = Field(4, ge=1, le=8, description="exponent of f_ij = W(r)/W(dx) [-]")
+    pairs: Literal["all", "closer"] = Field(
+        "all",
+        description="all: the term f^n (R_i + R_j) on every pair (Monaghan 2000). closer: (f^n - 1)(R_i + R_j) on "
+        "the pairs closer than the initial spacing only (f > 1), nothing elsewhere (sphlab's variant): it still "
+        "pushes clumping pairs apart, but on the undeformed lattice it is zero, so it does not soften smooth "
+        "tension. The literature form weakens the Gray plate's tensile side by about 12 % and lengthens its "
+        "period by about 3.5 %. closer is for small-strain vibration only: stretched 20 %, the pairs start beyond "
+        "the spacing and clump before it acts (docs/physics.md section 7)",
+    )
 
 
 class NoXSPH(Strict):
@@ -404,8 +413,9 @@ class Physics(Strict):
         1,
         description="polynomial order the corrected gradients reproduce exactly [-]: 1 (Bonet & Lok 1999) or 2 "
         "(gradient solved together with the Hessian, removing the O(h) free-surface bias that softens bending; "
-        "needs kernel_gradient_correction). Experimental: the Gray plate at dx = 2 mm improves from +7.2 % to "
-        "+6.0 %, but at 1.33 mm the particles next to the clamp flare up (docs/validation.md, docs/physics.md section 4)",
+        "needs kernel_gradient_correction). Experimental: it needs Monaghan's artificial stress on all pairs against "
+        "the tensile instability, and with it the Gray plate at dx = 2 mm is +6.0 % long, against +4.1 % for order 1 "
+        "with the artificial stress on closer pairs (docs/validation.md, docs/physics.md section 4)",
     )
 
 
@@ -417,8 +427,12 @@ class Resolution(Strict):
 
 
 class Integrator(Strict):
-    scheme: Literal["predictor_corrector", "rk2_midpoint"] = Field(
-        "predictor_corrector", description="second-order scheme, two right-hand sides per step"
+    scheme: Literal["predictor_corrector", "rk2_midpoint", "leapfrog"] = Field(
+        "predictor_corrector",
+        description="second-order scheme, two right-hand sides per step: predictor_corrector (Heun), rk2_midpoint, "
+        "or leapfrog (kick-drift-kick; density, energy and stress drifted with the half-step velocity). Leapfrog "
+        "keeps undamped elastic oscillations bounded for omega dt < 2, so elastic scenes can run with little or "
+        "no artificial viscosity; Heun lets them grow slowly (docs/physics.md section 8)",
     )
     courant: float = Field(0.3, gt=0.0, le=1.0, description="dt <= C h / (c_L + ...) [-]")
     force_factor: float = Field(0.25, gt=0.0, le=1.0, description="dt <= f sqrt(h/|a|) [-]")
