@@ -8,7 +8,12 @@ sensitivity to resolution and to each option is cheap to map; compare with plate
 
 keys: h_over_dx, kernel, kgc (0/1), vgc (0/1), order (1/2: physics.correction_order), sections (1: start with
 v_x = -y dv_y/dx too), alpha, beta, balsara (0/1), scheme, courant, xsph (epsilon),
-artificial_stress (epsilon, 0: off), as_pairs (all/closer), tip (clamped only: first-mode tip speed, m/s). A clamped run takes a few minutes.
+artificial_stress (epsilon, 0: off), as_pairs (all/closer), tip (clamped only: first-mode tip speed, m/s),
+full (1: run to the 3T/4 crossing too). A clamped run takes a few minutes (full: about eight at 2 mm).
+
+Printed: T and error from the tip velocity's first crossing (the test's measure); modal_error from the
+first-mode coordinate q(t) = sum m v_y phi / sum m phi^2 (phi the start's mode shape), which filters out the
+higher modes the start excites; with full=1 also the half-period errors 2 (t_3T/4 - t_T/4) / T_thin - 1.
 """
 
 import json
@@ -38,7 +43,7 @@ def scene(dx: float, free: bool, opts: dict) -> Scenario:
             d["resolution"]["kernel"] = v
         elif k in ("kgc", "vgc"):
             phys[{"kgc": "kernel_gradient_correction", "vgc": "velocity_gradient_correction"}[k]] = v == "1"
-        elif k == "sections":  # 1: also v_x = -y dv_y/dx (plane sections rotate with the mode), set in first_mode_period
+        elif k in ("sections", "full"):  # read by first_mode_period
             pass
         elif k == "order":
             phys["correction_order"] = int(v)
@@ -99,14 +104,31 @@ def first_mode_period(dx: float, free: bool, opts: dict) -> dict:
     Ep = 4 * MU * (lam + MU) / (lam + 2 * MU)  # plane-strain plate modulus E / (1 - nu^2)
     thin = 2 * math.pi / math.sqrt(Ep * H * H * k**4 / (12 * RHO))
     tip = s > L - dx
-    sign = np.sign(a["v"][tip, 1].mean())
-    t0, v0 = 0.0, sign * a["v"][tip, 1].mean()
-    while sim.t < 0.6 * thin:
+    phi = np.where(moving, mode(s), 0.0)  # modal coordinate q(t) = sum m v_y phi / sum m phi^2 (first mode only)
+    m = a["m"]
+
+    def probes():
+        return np.array([a["v"][tip, 1].mean(), np.sum(m * a["v"][:, 1] * phi) / np.sum(m * phi * phi)])
+
+    sign = np.sign(probes())
+    full = opts.get("full") == "1"  # also the 3T/4 crossing: T = 2 (t_3/4 - t_1/4), free of the start's phase
+    t0, v0 = 0.0, sign * probes()
+    cross = [[], []]
+    while sim.t < (0.9 if full else 0.6) * thin:
         sim.advance(2, 1.0)
-        v1 = sign * a["v"][tip, 1].mean()
-        if v0 > 0.0 >= v1:
-            T = 4.0 * (t0 + (sim.t - t0) * v0 / (v0 - v1))
-            return {"case": "free-free" if free else "cantilever", "dx": dx, "options": opts, "T": T, "thin_plate": thin, "error": T / thin - 1}
+        v1 = sign * probes()
+        for k in range(2):
+            if np.sign(v0[k]) != np.sign(v1[k]) and v0[k] != 0.0:
+                cross[k].append(t0 + (sim.t - t0) * v0[k] / (v0[k] - v1[k]))
+        if all(len(c) >= (2 if full else 1) for c in cross):
+            out = {"case": "free-free" if free else "cantilever", "dx": dx, "options": opts, "thin_plate": thin}
+            out["T"] = 4.0 * cross[0][0]
+            out["error"] = out["T"] / thin - 1
+            out["modal_error"] = 4.0 * cross[1][0] / thin - 1
+            if full:
+                out["half_period_error"] = 2.0 * (cross[0][1] - cross[0][0]) / thin - 1
+                out["modal_half_period_error"] = 2.0 * (cross[1][1] - cross[1][0]) / thin - 1
+            return out
         t0, v0 = sim.t, v1
     raise SystemExit("no zero crossing of the tip velocity")
 

@@ -132,3 +132,39 @@ def test_step_estimate_close_to_the_run(tmp_path, name):
     res = run_scenario(sc, tmp_path / "r.h5")
     assert res.status == "succeeded"
     assert 0.8 < est / res.steps < 1.6, (est, res.steps)
+
+
+def test_a_second_process_waits_for_the_plan_lock(tmp_path):
+    """Compiling a plan holds its inter-process lock (codegen.plan_lock): two workers starting one new plan
+    together must not both write Numba's cache (a torn cache entry segfaults later loads; numba#4807).
+    While this process holds the lock a child's run does not even write the plan's module (which takes
+    milliseconds after its imports); released, it finishes."""
+    import time
+
+    from filelock import FileLock
+
+    from sphcore.codegen import module_name
+
+    cache = tmp_path / "cache"
+    sc = example("sod_shock_tube")
+    lock_path = cache / "sphlab_plans" / f"{module_name(resolve_plan(sc))}.lock"
+    lock_path.parent.mkdir(parents=True)
+    code = f"""
+        import json
+        from pathlib import Path
+        from sphcore.runner import run_scenario
+        from sphcore.schema import Scenario
+        sc = Scenario.model_validate(json.loads(Path({str(EXAMPLES / 'sod_shock_tube.json')!r}).read_text()))
+        print("started", flush=True)
+        r = run_scenario(sc, {str(tmp_path / 'sod.h5')!r})
+        print(r.status, flush=True)
+        """
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1")
+    with FileLock(lock_path):
+        child = subprocess.Popen([sys.executable, "-c", textwrap.dedent(code)], stdout=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+        assert child.stdout.readline().strip() == "started"
+        time.sleep(3.0)
+        assert child.poll() is None
+        assert not lock_path.with_suffix(".py").exists()  # blocked on the lock before writing the module
+    out, _ = child.communicate(timeout=600)
+    assert child.returncode == 0 and out.strip().splitlines()[-1] == "succeeded"

@@ -29,6 +29,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from filelock import FileLock
+
 from .eos import EOS_KIND_ID
 from .kernels import KERNELS
 from .schema.plan import Plan
@@ -903,32 +905,26 @@ def generate(plan: Plan) -> str:
     s(f"dt = time_step({state_args}, {mat_args}, prm)")
     s("if dt < prm[P_DT_MIN] or not math.isfinite(dt):", "    code = 8", "    break")
     s("if t + dt > t_stop:", "    dt = t_stop - t", "elif t + 1.5 * dt > t_stop:", "    dt = 0.5 * (t_stop - t)")
+    def substage(update: str, t_at: str, final: bool):
+        """A state update, its corrections at t_at, the position check and the right-hand side there."""
+        s(update, f"correct({t_at}, {final}, {state_args}, {mat_args}, prm{wall_args})")
+        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
+        s(f"rhs({t_at}, {state_args}, {mat_args}, prm)")
+
     if plan.integrator == "leapfrog":
         # kick-drift-kick with the state variables (rho, e, S, h, D) drifted by their rates at the half step
-        s(f"leapfrog_open({state_args}, dt)")
-        s(f"correct(t + 0.5 * dt, False, {state_args}, {mat_args}, prm{wall_args})")
-        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
-        s(f"rhs(t + 0.5 * dt, {state_args}, {mat_args}, prm)")
-        s(f"leapfrog_drift({state_args}, dt)")
-        s(f"correct(t + dt, True, {state_args}, {mat_args}, prm{wall_args})")
-        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
-        s(f"rhs(t + dt, {state_args}, {mat_args}, prm)")
+        substage(f"leapfrog_open({state_args}, dt)", "t + 0.5 * dt", False)
+        substage(f"leapfrog_drift({state_args}, dt)", "t + dt", True)
         s(f"leapfrog_kick({state_args}, dt)")
         s("t += dt")
         s(f"correct(t, False, {state_args}, {mat_args}, prm{wall_args})")
     elif plan.integrator == "predictor_corrector":
         # Heun: y* = y0 + dt f(y0); y1 = y0 + dt/2 (f(y0) + f(y*))
-        s(f"save_start({state_args}, dt)")
-        s(f"correct(t + dt, False, {state_args}, {mat_args}, prm{wall_args})")
-        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
-        s(f"rhs(t + dt, {state_args}, {mat_args}, prm)")
+        substage(f"save_start({state_args}, dt)", "t + dt", False)
         s(f"stage({state_args}, 0.5 * dt, 0.5 * dt)")
     else:
         # RK2 midpoint: y1/2 = y0 + dt/2 f(y0); y1 = y0 + dt f(y1/2)
-        s(f"save_start({state_args}, 0.5 * dt)")
-        s(f"correct(t + 0.5 * dt, False, {state_args}, {mat_args}, prm{wall_args})")
-        s("code, bad = positions_finite(x)", "if code != 0:", "    break")
-        s(f"rhs(t + 0.5 * dt, {state_args}, {mat_args}, prm)")
+        substage(f"save_start({state_args}, 0.5 * dt)", "t + 0.5 * dt", False)
         s(f"stage({state_args}, 0.0, dt)")
     if plan.integrator != "leapfrog":
         s("t += dt")
@@ -1388,18 +1384,33 @@ def generated_dir() -> Path:
     return d
 
 
+def module_name(plan: Plan) -> str:
+    return f"sphlab_plan_{plan.key}_{core_hash()}"
+
+
+def plan_lock(plan: Plan) -> FileLock:
+    """Inter-process lock of one plan's module and Numba cache entries.
+
+    Numba writes a function's cache in several files, and two processes compiling the same function at once
+    can leave entries that crash (segfault) every later process that loads them (numba#4807, numba#10128;
+    seen here when two runs of one new plan started together). Writing the module and compiling it hold this
+    lock, so a second worker waits for the first and then loads its cache."""
+    return FileLock(generated_dir() / f"{module_name(plan)}.lock")
+
+
 def load_plan_module(plan: Plan):
     """Write (once, atomically) and import the plan's generated module."""
-    name = f"sphlab_plan_{plan.key}_{core_hash()}"
+    name = module_name(plan)
     if name in sys.modules:
         return sys.modules[name]
     path = generated_dir() / f"{name}.py"
-    if not path.exists():
-        src = generate(plan)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            f.write(src)
-        os.replace(tmp, path)
+    with plan_lock(plan):
+        if not path.exists():
+            src = generate(plan)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+            with os.fdopen(fd, "w") as f:
+                f.write(src)
+            os.replace(tmp, path)
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod

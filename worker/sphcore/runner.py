@@ -20,7 +20,7 @@ import numba
 import numpy as np
 
 from . import __version__
-from .codegen import H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, _state_arrays, argument_names, load_plan_module
+from .codegen import H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, _state_arrays, argument_names, load_plan_module, plan_lock
 from .eos import EOS_KIND_ID, N_EOS_PARAMS, eos_row
 from .kernels import KERNELS
 from .particles import build_particles
@@ -131,6 +131,14 @@ class Simulation:
         """One right-hand side at the current state (fills p, cs, derivatives); returns dt."""
         self.rates_current = True
         return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
+
+    def compile(self) -> float:
+        """Compile (or load from the Numba cache) every function of the plan under the plan's inter-process
+        lock (codegen.plan_lock); evaluates the current state's rates on the way and returns its dt."""
+        with plan_lock(self.plan):
+            dt = self.evaluate()
+            self.advance(0, self.t)
+        return dt
 
     def advance(self, max_steps: int, t_stop: float) -> tuple[int, int, int]:
         """Up to ``max_steps`` steps towards ``t_stop``. The leapfrog loop starts from the rates of the current
@@ -568,8 +576,7 @@ def run_scenario(
     setup_s = time.perf_counter() - wall0
     # compile (or load from cache) every function of the plan before timing the steps
     tc = time.perf_counter()
-    dt0 = sim.evaluate()
-    sim.advance(0, sim.t)
+    dt0 = sim.compile()
     compile_s = time.perf_counter() - tc
     # time-step-collapse guard: trip when dt < guards.dt_min_fraction * (dt of the initial state; also on resume)
     dt_ref = min(dt0, sc.integrator.dt_max or math.inf)

@@ -367,8 +367,7 @@ def probe_cost(sc: Scenario, steps: int = 20) -> dict[str, Any]:
 
     t0 = _time.perf_counter()
     sim = setup(sc)
-    sim.evaluate()
-    sim.advance(0, sim.t)  # compile (or load from cache) before timing
+    sim.compile()  # compile (or load from cache) before timing
     t_compiled = _time.perf_counter()
     # the first steps also touch fresh memory: time a warm-up and then the measured block
     sim.advance(2, sc.time.t_end)
