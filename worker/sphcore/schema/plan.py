@@ -91,6 +91,8 @@ class Plan(BaseModel):
             ("periodic", "periodic boundary"),
         ]
         out += [text for name, text in flags if getattr(self, name)]
+        if self.artificial_stress_pairs == "closer":
+            out[out.index("artificial stress (Monaghan/Gray)")] += ", on pairs closer than the initial spacing"
         out.append(f"density: {self.density}")
         out.append(f"integrator: {self.integrator}")
         return out
