@@ -8,7 +8,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 from pydantic import ValidationError
 
@@ -312,18 +311,3 @@ def test_axial_layers_match_length_over_dx(shape):
     z = build_particles(sc).x[:, 2]
     layers = len(set(round(v / dx, 6) for v in z))
     assert layers == round(shape["length"] / dx)
-
-
-@pytest.mark.parametrize("dx", [0.004, 0.002, 0.0013333333])
-def test_a_box_that_is_not_whole_spacings_continues_its_neighbours_lattice(dx):
-    """The Gray plate held by a 0.05 m clamp: 12.5 and 37.5 spacings at dx = 4 and 1.33 mm. Filled from its own
-    lower corner the clamp ended 1.5 dx or 0.5 dx before the plate; on the global lattice every column of clamp
-    and plate is one dx from the next (a whole-spacings box, like the plate, still starts at its lower face)."""
-    d = json.loads((REPO / "examples" / "oscillating_plate.json").read_text())
-    d["bodies"][0]["shape"]["min"][0] = -0.05
-    d["resolution"]["dx"] = dx
-    x = build_particles(Scenario.model_validate(d)).x
-    cols = np.unique(np.round(x[:, 0] / dx, 6))
-    np.testing.assert_allclose(np.diff(cols), 1.0, atol=1e-5)
-    assert cols[cols > 0].min() == pytest.approx(0.5)
-    assert abs(cols.min() * dx + 0.05) <= dx  # the clamp still spans its box

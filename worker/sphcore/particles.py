@@ -24,22 +24,12 @@ class GeometryError(ValueError):
 
 
 def _lattice(lo, hi, dx, dim, anchor=None, offset=0.5):
-    """Cubic lattice points anchor + (k + offset) dx covering [lo, hi] (offset 0.5: cell centres).
-
-    Without an anchor (boxes): a side that is a whole number of spacings gets those cells from its lower face;
-    a side that is not takes the global lattice's cell centres (k + 1/2) dx inside it, so that it continues a
-    neighbour whose face lies on a lattice plane (a 0.05 m clamp at dx = 1.33 mm would otherwise leave a
-    0.5 dx root gap against the plate it holds; docs/validation.md, cantilever)."""
+    """Cubic lattice points anchor + (k + offset) dx covering [lo, hi] (offset 0.5: cell centres)."""
     axes = []
     for d in range(dim):
         if anchor is None:
-            cells = (hi[d] - lo[d]) / dx
-            n = max(int(round(cells)), 1)
-            k0, k1 = math.ceil(lo[d] / dx - 0.5), math.floor(hi[d] / dx - 0.5)
-            if abs(cells - round(cells)) > 1e-6 * max(cells, 1.0) and k1 >= k0:
-                axes.append((np.arange(k0, k1 + 1) + 0.5) * dx)
-            else:
-                axes.append(lo[d] + (np.arange(n) + 0.5) * dx)
+            n = max(int(round((hi[d] - lo[d]) / dx)), 1)
+            axes.append(lo[d] + (np.arange(n) + 0.5) * dx)
         else:
             k0 = int(math.floor((lo[d] - anchor[d]) / dx)) - 1
             k1 = int(math.ceil((hi[d] - anchor[d]) / dx)) + 1

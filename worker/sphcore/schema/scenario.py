@@ -318,10 +318,8 @@ class Body(Strict):
     flaws: bool = Field(True, description="deal Weibull flaws to this body if its material fractures")
     lattice: Literal["cells", "nodes"] = Field(
         "cells",
-        description="cells: points at the centres of dx cubes (aligned with the shape's centre or lower corner; "
-        "a box side that is not a whole number of spacings takes the global lattice's centres (k + 1/2) dx, so "
-        "that it continues a neighbouring box whose face is on a lattice plane); nodes: points on a grid "
-        "through the shape's centre (PySPH's mgrid convention)",
+        description="cells: points at the centres of dx cubes (aligned with the shape's centre or lower corner); "
+        "nodes: points on a grid through the shape's centre (PySPH's mgrid convention)",
     )
     initial_damage: float | None = Field(
         None, ge=0.0, le=1.0,
