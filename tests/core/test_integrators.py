@@ -35,15 +35,20 @@ def _bar(scheme: str, fixed_dt: float | None = None) -> Scenario:
     )
 
 
-def _standing_wave(scheme: str, wavelength_cells: int, steps: int, fixed_dt: float | None = None):
-    """Start v = v0 sin(k x) (v0 = 1e-4 c_L: linear), advance; returns (sim, history rows, initial energy)."""
+def _standing_wave(scheme: str, wavelength_cells: int, steps: int, fixed_dt: float | None = None, chunk: int | None = None):
+    """Start v = v0 sin(k x) (v0 = 1e-4 c_L: linear), advance (in calls of ``chunk`` steps if given); returns
+    (sim, history rows of the last call, initial energy)."""
     sim = setup(_bar(scheme, fixed_dt))
     x = sim.arrays["x"][:, 0]
     sim.arrays["v"][:, 0] = 1e-4 * C_L * np.sin(2.0 * math.pi * x / (wavelength_cells * DX))
     m = sim.arrays["m"]
     e0 = 0.5 * np.sum(m * sim.arrays["v"][:, 0] ** 2) + np.sum(m * sim.arrays["e"])
-    sim.advance(steps, 1e9)
-    return sim, sim.hist[:steps].copy(), e0
+    done = 0
+    while done < steps:
+        n, code, _ = sim.advance(min(chunk or steps, steps - done), 1e9)
+        assert code == 0
+        done += n
+    return sim, sim.hist[:n].copy(), e0
 
 
 def test_leapfrog_keeps_the_shortest_wave_bounded_heun_amplifies_it():
@@ -94,14 +99,7 @@ def test_leapfrog_in_chunks_is_the_same_run():
     """The last rates of a leapfrog step are the first of the next; Simulation.advance evaluates them only on a
     fresh state, so 300 steps in chunks of 7 reproduce 300 steps in one call bit for bit."""
     one, _, _ = _standing_wave("leapfrog", 8, 300)
-    sim = setup(_bar("leapfrog"))
-    x = sim.arrays["x"][:, 0]
-    sim.arrays["v"][:, 0] = 1e-4 * C_L * np.sin(2.0 * math.pi * x / (8 * DX))
-    done = 0
-    while done < 300:
-        steps, code, _ = sim.advance(min(7, 300 - done), 1e9)
-        assert code == 0
-        done += steps
+    sim, _, _ = _standing_wave("leapfrog", 8, 300, chunk=7)
     assert sim.t == one.t
     for name in ("x", "v", "rho", "e", "S"):
         np.testing.assert_array_equal(sim.arrays[name], one.arrays[name])

@@ -22,11 +22,13 @@ Equations (see docs/physics.md for sources):
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import os
 import sys
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 from filelock import FileLock
@@ -112,8 +114,10 @@ PAIR_FASTMATH = {"contract", "arcp", "reassoc", "nsz", "afn"}
 NCHUNK = 64
 
 
+@functools.cache
 def core_hash() -> str:
-    """Hash of the core sources the generated code calls (numba does not track callee edits)."""
+    """Hash of the core sources the generated code calls (numba does not track callee edits); once a process,
+    so that a module's name and its lock's name always agree."""
     here = Path(__file__).parent
     h = hashlib.sha256(GEN_VERSION.encode())
     for name in ("codegen.py", "kernels.py", "eos.py", "neighbours.py", "tensors.py", "corrections.py", "fracture/damage.py"):
@@ -692,28 +696,16 @@ def generate(plan: Plan) -> str:
     def components(y):
         return {0: ["i"], 1: [f"i, {a}" for a in C], 2: [f"i, {a}, {b}" for a in C for b in C]}[ranks.get(y, 0)]
 
-    s("@njit(parallel=True, cache=True)")
-    s(f"def save_start({state_args}, c_start):")
-    s.indent()
-    s("# y0 = y, f0 = f and the first stage y = y0 + c_start f0, in one pass over the state")
-    s("for i in prange(x.shape[0]):")
-    s.indent()
-    for y, y0, f, f0 in evolved:
-        for k in components(y):
-            s(f"{y0}[{k}] = {y}[{k}]", f"{f0}[{k}] = {f}[{k}]", f"{y}[{k}] += c_start * {f}[{k}]")
-    s.dedent(2)
-    s("")
-    s("@njit(parallel=True, cache=True)")
-    s(f"def stage({state_args}, c_start, c_new):")
-    s.indent()
-    s("# y = y0 + c_start * f(y0) + c_new * f(current), one loop (an array expression would allocate y-sized temporaries)")
-    s("for i in prange(x.shape[0]):")
-    s.indent()
-    for y, y0, f, f0 in evolved:
-        for k in components(y):
-            s(f"{y}[{k}] = {y0}[{k}] + c_start * {f0}[{k}] + c_new * {f}[{k}]")
-    s.dedent(2)
-    s("")
+    with _particle_loop(s, f"save_start({state_args}, c_start)",
+                        "# y0 = y, f0 = f and the first stage y = y0 + c_start f0, in one pass over the state"):
+        for y, y0, f, f0 in evolved:
+            for k in components(y):
+                s(f"{y0}[{k}] = {y}[{k}]", f"{f0}[{k}] = {f}[{k}]", f"{y}[{k}] += c_start * {f}[{k}]")
+    with _particle_loop(s, f"stage({state_args}, c_start, c_new)", "# y = y0 + c_start * f(y0) + c_new * f(current), one "
+                        "loop (an array expression would allocate y-sized temporaries)"):
+        for y, y0, f, f0 in evolved:
+            for k in components(y):
+                s(f"{y}[{k}] = {y0}[{k}] + c_start * {f0}[{k}] + c_new * {f}[{k}]")
 
     if plan.integrator == "leapfrog":
         _emit_leapfrog_stages(s, state_args, evolved, components)
@@ -958,45 +950,39 @@ def _emit_leapfrog_stages(s: _Src, state_args: str, evolved: list, components) -
     and drain energy at O(dt) per step.
     """
     drifted = [e for e in evolved if e[0] not in ("x", "v")]
-    s("@njit(parallel=True, cache=True)")
-    s(f"def leapfrog_open({state_args}, dt):")
+    with _particle_loop(s, f"leapfrog_open({state_args}, dt)",
+                        "# y0 = y for every evolved array, a0 = a; half kick v = v0 + dt/2 a0, half drift x = x0 + dt/2 v and",
+                        "# q = q0 + dt/2 dq/dt for the drifted state q: the half step's rates see it time-centred"):
+        for y, y0, f, f0 in evolved:
+            for k in components(y):
+                s(f"{y0}[{k}] = {y}[{k}]")
+        for y, y0, f, f0 in drifted:
+            for k in components(y):
+                s(f"{y}[{k}] += 0.5 * dt * {f}[{k}]")
+        for k in components("v"):
+            s(f"f_dvdt[{k}] = dvdt[{k}]", f"v[{k}] = v0[{k}] + 0.5 * dt * dvdt[{k}]", f"x[{k}] = x0[{k}] + 0.5 * dt * v[{k}]")
+    with _particle_loop(s, f"leapfrog_drift({state_args}, dt)",
+                        "# full drift with the half-step rates (dx/dt includes XSPH); v = v0 + dt a0 predicts v(t + dt) for the",
+                        "# viscosity of the closing right-hand side"):
+        for k in components("x"):
+            s(f"x[{k}] = x0[{k}] + dt * dxdt[{k}]", f"v[{k}] = v0[{k}] + dt * f_dvdt[{k}]")
+        for y, y0, f, f0 in drifted:
+            for k in components(y):
+                s(f"{y}[{k}] = {y0}[{k}] + dt * {f}[{k}]")
+    with _particle_loop(s, f"leapfrog_kick({state_args}, dt)", "# v = v0 + dt/2 (a0 + a1), a1 from the drifted state"):
+        for k in components("v"):
+            s(f"v[{k}] = v0[{k}] + 0.5 * dt * (f_dvdt[{k}] + dvdt[{k}])")
+
+
+@contextmanager
+def _particle_loop(s: _Src, signature: str, *comments: str):
+    """An @njit(parallel) function over the particles: decorator, ``def signature:``, comments and the prange
+    loop header; the body the caller emits inside the ``with`` is the loop's."""
+    s("@njit(parallel=True, cache=True)", f"def {signature}:")
     s.indent()
-    s("# y0 = y for every evolved array, a0 = a; half kick v = v0 + dt/2 a0, half drift x = x0 + dt/2 v and")
-    s("# q = q0 + dt/2 dq/dt for the drifted state q: the half step's rates see it time-centred")
-    s("for i in prange(x.shape[0]):")
+    s(*comments, "for i in prange(x.shape[0]):")
     s.indent()
-    for y, y0, f, f0 in evolved:
-        for k in components(y):
-            s(f"{y0}[{k}] = {y}[{k}]")
-    for y, y0, f, f0 in drifted:
-        for k in components(y):
-            s(f"{y}[{k}] += 0.5 * dt * {f}[{k}]")
-    for k in components("v"):
-        s(f"f_dvdt[{k}] = dvdt[{k}]", f"v[{k}] = v0[{k}] + 0.5 * dt * dvdt[{k}]", f"x[{k}] = x0[{k}] + 0.5 * dt * v[{k}]")
-    s.dedent(2)
-    s("")
-    s("@njit(parallel=True, cache=True)")
-    s(f"def leapfrog_drift({state_args}, dt):")
-    s.indent()
-    s("# full drift with the half-step rates (dx/dt includes XSPH); v = v0 + dt a0 predicts v(t + dt) for the")
-    s("# viscosity of the closing right-hand side")
-    s("for i in prange(x.shape[0]):")
-    s.indent()
-    for k in components("x"):
-        s(f"x[{k}] = x0[{k}] + dt * dxdt[{k}]", f"v[{k}] = v0[{k}] + dt * f_dvdt[{k}]")
-    for y, y0, f, f0 in drifted:
-        for k in components(y):
-            s(f"{y}[{k}] = {y0}[{k}] + dt * {f}[{k}]")
-    s.dedent(2)
-    s("")
-    s("@njit(parallel=True, cache=True)")
-    s(f"def leapfrog_kick({state_args}, dt):")
-    s.indent()
-    s("# v = v0 + dt/2 (a0 + a1), a1 from the drifted state")
-    s("for i in prange(x.shape[0]):")
-    s.indent()
-    for k in components("v"):
-        s(f"v[{k}] = v0[{k}] + 0.5 * dt * (f_dvdt[{k}] + dvdt[{k}])")
+    yield
     s.dedent(2)
     s("")
 

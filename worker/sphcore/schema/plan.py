@@ -79,7 +79,8 @@ class Plan(BaseModel):
             ("fracture", "Grady-Kipp fracture (Weibull flaws)"),
             ("artificial_viscosity", "Monaghan artificial viscosity"),
             ("balsara", "Balsara switch"),
-            ("artificial_stress", "artificial stress (Monaghan/Gray)"),
+            ("artificial_stress", "artificial stress (Monaghan/Gray)"
+             + (", on pairs closer than the initial spacing" if self.artificial_stress_pairs == "closer" else "")),
             ("xsph", "XSPH"),
             ("gravity", "uniform gravity"),
             ("variable_h", "variable smoothing length"),
@@ -91,8 +92,6 @@ class Plan(BaseModel):
             ("periodic", "periodic boundary"),
         ]
         out += [text for name, text in flags if getattr(self, name)]
-        if self.artificial_stress_pairs == "closer":
-            out[out.index("artificial stress (Monaghan/Gray)")] += ", on pairs closer than the initial spacing"
         out.append(f"density: {self.density}")
         out.append(f"integrator: {self.integrator}")
         return out
