@@ -5,25 +5,14 @@ from __future__ import annotations
 import numpy as np
 from stability_helpers import check, hard, run
 
+from sphcore.analytic import hugoniot_pressure
 from sphcore.eos import eos_row, tillotson
 
 
-def hugoniot_pressure(material, up: float) -> float:
-    """Planar Hugoniot pressure of the Tillotson material at particle velocity up (Rankine-Hugoniot, e = up^2/2)."""
+def basalt_hugoniot_pressure(material, up: float) -> float:
+    """Planar Hugoniot pressure of the Tillotson material at particle velocity up."""
     par = eos_row(material.eos)
-    rho0 = material.density
-
-    def f(us):
-        return tillotson(rho0 * us / (us - up), 0.5 * up * up, par)[0] - rho0 * us * up
-
-    lo, hi = 1.05 * up, 20.0 * up
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if f(lo) * f(mid) <= 0:
-            hi = mid
-        else:
-            lo = mid
-    return rho0 * mid * up
+    return hugoniot_pressure(lambda rho, e: tillotson(rho, e, par)[0], material.density, up)[0]
 
 
 def test_hypervelocity_basalt_impact_stays_stable(tmp_path):
@@ -32,7 +21,7 @@ def test_hypervelocity_basalt_impact_stays_stable(tmp_path):
     # measured (dx = 1 mm, 2,104 particles): energy 3.0e-5, momentum 1.2e-15, q_min 0.27, nb 18..84, dt ratio 0.038
     check(result, rd, energy=1e-3, momentum=1e-12, q_floor=0.15, nb=(8, 120), dt_floor=0.01)
     # symmetric impact at 5 km/s: u_p = 2.5 km/s, planar Tillotson Hugoniot 48.1 GPa
-    p_h = hugoniot_pressure(sc.materials["basalt"], 2500.0)
+    p_h = basalt_hugoniot_pressure(sc.materials["basalt"], 2500.0)
     assert 47e9 < p_h < 49.5e9
     p_max = max(float(rd.snapshot(k, ["pressure"])["pressure"].max()) for k in range(rd.n_snapshots))
     print("p_max / P_H", p_max / p_h)

@@ -7,6 +7,7 @@
   initial velocity profile.
 * Sedov-Taylor blast wave: shock radius with xi_0 from the energy integral of the similarity
   solution (Sedov 1959; Taylor 1950).
+* Shock Hugoniots of any p(rho, e) and the impedance match of a planar impact.
 
 Units are whatever the caller uses consistently (SI in sphlab).
 """
@@ -316,3 +317,52 @@ def sedov_xi0(dim: int, gamma: float = 1.4, n_steps: int = 4000) -> float:
 def sedov_radius(E: float, rho: float, t: float, dim: int = 3, gamma: float = 1.4) -> float:
     """Shock radius R = xi_0 (E t^2 / rho)^(1/(dim+2)) of a point blast (Sedov 1959); see :func:`sedov_xi0`."""
     return sedov_xi0(dim, gamma) * (E * t * t / rho) ** (1.0 / (dim + 2.0))
+
+
+# =============================================================================================
+# shock Hugoniots and planar impacts
+def hugoniot_pressure(eos, rho0: float, up: float, e0: float = 0.0) -> tuple[float, float]:
+    """(p, U_s) behind a steady shock that sets material at rest (p = 0, rho0, e0) moving at ``up``.
+
+    ``eos(rho, e) -> p`` is any equation of state. Rankine-Hugoniot: mass rho = rho0 U_s / (U_s - up), momentum
+    p = rho0 U_s up, energy e = e0 + up^2 / 2; U_s is found by bisection between 1.001 up and 100 up plus ten
+    times the bulk sound speed (from a finite difference of the EOS)."""
+    if up <= 0.0:
+        return 0.0, float("nan")
+
+    def f(us):
+        return eos(rho0 * us / (us - up), e0 + 0.5 * up * up) - rho0 * us * up
+
+    c0 = math.sqrt(max((eos(rho0 * (1.0 + 1e-6), e0) - eos(rho0, e0)) / (1e-6 * rho0), 0.0))
+    lo, hi = 1.001 * up, 100.0 * up + 10.0 * c0
+    if f(lo) * f(hi) > 0.0:
+        raise ValueError(f"hugoniot_pressure: no shock speed in [{lo:g}, {hi:g}] m/s for up = {up:g} m/s")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if f(lo) * f(mid) <= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    us = 0.5 * (lo + hi)
+    return rho0 * us * up, us
+
+
+def impedance_match(flyer, target, v: float) -> dict:
+    """Planar impact of a flyer at speed ``v`` on a target at rest: the contact's velocity u and pressure p.
+
+    ``flyer`` and ``target`` are (eos, rho0) pairs. The target is shocked to particle velocity u, the flyer (in its
+    own frame) to v - u, and the pressures match: p_target(u) = p_flyer(v - u), solved by bisection on u."""
+    def g(u):
+        return hugoniot_pressure(*target, u)[0] - hugoniot_pressure(*flyer, v - u)[0]
+
+    lo, hi = 1e-3 * v, (1.0 - 1e-3) * v
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if g(lo) * g(mid) <= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    u = 0.5 * (lo + hi)
+    p, us_t = hugoniot_pressure(*target, u)
+    _, us_f = hugoniot_pressure(*flyer, v - u)
+    return {"u": u, "p": p, "shock_speed_target": us_t, "shock_speed_flyer": us_f}
