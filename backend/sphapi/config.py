@@ -54,6 +54,8 @@ class Settings(BaseSettings):
     session_cookie: str = "sphlab_session"
     session_ttl_seconds: int = 14 * 24 * 3600
     cookie_secure: bool = False
+    allowed_origins: list[str] = Field(default_factory=list, description="extra origins (scheme://host:port) whose "
+                                       "cookie-authenticated POST/PATCH/DELETE are accepted besides the API's own host")
 
     frontend_dist: Path = REPO_ROOT / "frontend" / "dist"
     examples_dir: Path = REPO_ROOT / "examples"

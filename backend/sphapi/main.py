@@ -87,6 +87,22 @@ class SPAStatic(StaticFiles):
             raise
 
 
+def repair_result(s, job_id: str, settings) -> None:
+    """Replace a lost attempt's result file (SWMR flags still set) by its committed copy (``sphapi.h5copy``)."""
+    from .h5copy import repair
+    from .models import Job
+    from .paths import result_file
+
+    job = s.get(Job, job_id)
+    p = result_file(settings, job.result_path) if job is not None else None
+    if p is not None:
+        try:
+            if repair(p):
+                log.info("job %s: lost attempt's file %s repaired", job_id, p.name)
+        except Exception as exc:  # noqa: BLE001 - downloads still copy it on the fly
+            log.warning("job %s: repairing %s failed: %s", job_id, p, exc)
+
+
 class Reaper(threading.Thread):
     """Looks for running jobs whose heartbeat stopped (see ``sphapi.lifecycle.reap``)."""
 
@@ -107,6 +123,8 @@ class Reaper(threading.Thread):
                         from .studies import finish_studies_of
 
                         finish_studies_of(s, done, st.settings)
+                    for jid in done:  # the lost attempt's file opens plainly from now on
+                        repair_result(s, jid, st.settings)
             except Exception as exc:  # noqa: BLE001 - keep reaping
                 log.warning("reaper pass failed: %s", exc)
 

@@ -4,11 +4,13 @@ owner, status, attempt or paths)."""
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 from sphcore.schema import Scenario
+
+from .textcheck import no_nul
 
 
 def _tag_list_type():
@@ -19,11 +21,12 @@ def _tag_list_type():
 
 TagListT = _tag_list_type()
 NameT = Field(None, min_length=1, max_length=200, description="job name (default: scenario.name)")
+NameStr = Annotated[str, AfterValidator(no_nul)]
 
 
 class JobCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    name: str | None = NameT
+    name: NameStr | None = NameT
     tags: TagListT | None = Field(None, max_length=32)  # type: ignore[valid-type]
     study_id: str | None = Field(None, max_length=36, pattern=r"^[A-Za-z0-9\-]+$")
     scenario: Scenario
@@ -31,14 +34,14 @@ class JobCreate(BaseModel):
 
 class JobPatch(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    name: str | None = NameT
+    name: NameStr | None = NameT
     tags: TagListT | None = Field(None, max_length=32)  # type: ignore[valid-type]
 
 
 class JobRerun(BaseModel):
     model_config = ConfigDict(extra="forbid")
     scenario: Scenario | None = Field(None, description="edited scenario; default: the original")
-    name: str | None = NameT
+    name: NameStr | None = NameT
     tags: TagListT | None = Field(None, max_length=32)  # type: ignore[valid-type]
 
 

@@ -32,11 +32,27 @@ def create_user(s: DBSession, name: str, *, admin: bool = False) -> tuple[User, 
     return user, token
 
 
+def end_sessions(s: DBSession, user: User) -> int:
+    """Delete every browser session of ``user`` (their cookies stop working at once); returns how many."""
+    n = s.execute(delete(Session).where(Session.user_id == user.id)).rowcount
+    return int(n or 0)
+
+
 def rotate_token(s: DBSession, user: User) -> str:
+    """A new token; the old one and every session made with it stop working at once."""
     token = new_token()
     user.token_hash = hash_secret(token)
+    end_sessions(s, user)
     s.commit()
     return token
+
+
+def set_disabled(s: DBSession, user: User, disabled: bool) -> int:
+    """Disable (token refused, sessions ended) or re-enable a user; returns the number of sessions ended."""
+    user.disabled = disabled
+    n = end_sessions(s, user) if disabled else 0
+    s.commit()
+    return n
 
 
 def user_for_token(s: DBSession, token: str | None) -> User | None:
@@ -44,7 +60,7 @@ def user_for_token(s: DBSession, token: str | None) -> User | None:
         return None
     h = hash_secret(token)
     user = s.execute(select(User).where(User.token_hash == h)).scalar_one_or_none()
-    if user is None or not hmac.compare_digest(user.token_hash, h):
+    if user is None or not hmac.compare_digest(user.token_hash, h) or user.disabled:
         return None
     return user
 
@@ -63,7 +79,7 @@ def user_for_session(s: DBSession, sid: str | None) -> User | None:
         return None
     h = hash_secret(sid)
     row = s.get(Session, h)
-    if row is None or not hmac.compare_digest(row.id_hash, h) or row.expires_at < utcnow():
+    if row is None or not hmac.compare_digest(row.id_hash, h) or row.expires_at < utcnow() or row.user.disabled:
         return None
     return row.user
 

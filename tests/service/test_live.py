@@ -364,7 +364,9 @@ def test_session_cookie_for_eventsource(live_service):
         assert c.get(f"{API}/auth/me").json()["name"] == "carol"  # cookie only, no header
         ev = read_events(c, f"{API}/events", stop=lambda e: e["event"] == "hello", timeout=10)
         assert ev[0]["event"] == "hello"
-        c.delete(f"{API}/auth/session")
+        assert c.delete(f"{API}/auth/session").status_code == 403  # cookie-authenticated: needs this site's Origin
+        assert c.delete(f"{API}/auth/session", headers={"Origin": live_service.base_url}).status_code == 204
+        assert c.get(f"{API}/auth/me").status_code == 401
         c.cookies.clear()
         assert c.get(f"{API}/auth/me").status_code == 401
 

@@ -20,9 +20,16 @@ TASK_NAME = "sphlab.run_job"
 PROBE_TASK = "sphlab.study_probe"  # a study's cost probe (a few steps of its coarsest variant)
 
 
-def make_celery(settings: Settings | None = None, *, include_tasks: bool = False) -> Celery:
+# a sender (the API, the reaper) must answer within seconds when the broker hangs: every socket operation
+# and every connect gives up after this long, and a publish is retried once (docs/service.md)
+SEND_SOCKET_TIMEOUT = 1.0
+
+
+def make_celery(settings: Settings | None = None, *, include_tasks: bool = False, sender: bool = False) -> Celery:
     s = settings or get_settings()
     vt = s.visibility_timeout
+    sock = ({"socket_timeout": SEND_SOCKET_TIMEOUT, "socket_connect_timeout": SEND_SOCKET_TIMEOUT} if sender
+            else {"socket_timeout": 30, "socket_connect_timeout": 5})
     app = Celery("sphlab", broker=s.broker_url, include=["sphworker.tasks"] if include_tasks else [])
     app.conf.update(
         task_acks_late=True,
@@ -34,11 +41,14 @@ def make_celery(settings: Settings | None = None, *, include_tasks: bool = False
         task_routes={TASK_NAME: {"queue": s.task_queue}, PROBE_TASK: {"queue": s.task_queue}},
         task_serializer="json",
         accept_content=["json"],
-        broker_transport_options={"visibility_timeout": vt, "socket_timeout": 30, "socket_connect_timeout": 5},
+        broker_transport_options={"visibility_timeout": vt, **sock},
+        broker_connection_timeout=SEND_SOCKET_TIMEOUT if sender else 4.0,
         visibility_timeout=vt,
         broker_connection_retry_on_startup=True,
         broker_connection_max_retries=None,
-        worker_cancel_long_running_tasks_on_connection_loss=True,
+        # a broker restart must not kill running simulations: the job store's lease, not the broker
+        # connection, says who runs a job; a message redelivered meanwhile fails the claim and is dropped
+        worker_cancel_long_running_tasks_on_connection_loss=False,
         worker_max_tasks_per_child=20,
         worker_soft_shutdown_timeout=10.0,
         task_time_limit=int(1.5 * s.limits.max_wall_seconds + 600),

@@ -34,12 +34,17 @@ def attempt_file(results_dir: Path, job_id: str, attempt: int) -> Path:
 
 def _resume_source(results_dir: Path, job_id: str, attempt: int) -> Path | None:
     """The newest earlier attempt file with at least one complete snapshot."""
+    from sphapi.h5copy import repair
     from sphcore.io import ResultReader
 
     for k in range(attempt - 1, 0, -1):
         p = attempt_file(results_dir, job_id, k)
         if not p.exists():
             continue
+        try:  # a killed attempt's file keeps its SWMR writer flags: replace it by its committed copy
+            repair(p)
+        except Exception as exc:  # noqa: BLE001 - still readable with swmr=True below
+            log.warning("job %s: repairing attempt %s file failed (%s)", job_id, k, exc)
         try:
             r = ResultReader(p)
             n = r.n_snapshots

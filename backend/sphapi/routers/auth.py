@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException, Request, Response
 
-from ..deps import DB, CurrentUser, SettingsDep
+from ..deps import DB, CurrentUser, SettingsDep, check_same_origin
 from ..schemas import Me, SessionIn
 from ..security import create_session, end_session, user_for_token
 
@@ -25,6 +25,8 @@ def login(body: SessionIn, response: Response, db: DB, settings: SettingsDep):
 
 @router.delete("/session", status_code=204, summary="Log out")
 def logout(request: Request, db: DB, settings: SettingsDep):
+    if request.cookies.get(settings.session_cookie):
+        check_same_origin(request)
     end_session(db, request.cookies.get(settings.session_cookie))
     resp = Response(status_code=204)
     resp.delete_cookie(settings.session_cookie, path="/")

@@ -3,7 +3,8 @@
 Source: the Redis streams the worker writes (``sphlab.events``); ids are stream ids, monotonic,
 and ``Last-Event-ID`` replays what a reconnecting client missed.  If Redis is unreachable the
 endpoints fall back to polling the job store once a second.  FastAPI sends a keep-alive comment
-every 15 s.
+every 15 s.  A stream holds no database connection: the login check and every poll use their own short
+session (``deps.stream_user``), so open streams never take the pool from other requests.
 """
 
 from __future__ import annotations
@@ -14,11 +15,11 @@ import logging
 import time
 from typing import Annotated, AsyncIterator
 
-from fastapi import APIRouter, Header, Request
+from fastapi import APIRouter, Depends, Header, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
-from ..deps import CurrentUser, JobDep
+from ..deps import StreamUser, stream_job_id
 from ..events import GLOBAL_STREAM, STREAM_ID, job_stream, stream_id_key
 from ..models import TERMINAL, Job
 
@@ -58,10 +59,9 @@ def _valid_last(last: str | None) -> str | None:
 
 @router.get("/jobs/{job_id}/events", response_class=EventSourceResponse,
             summary="SSE: status, progress, snapshot, done for one job")
-async def job_events(request: Request, job: JobDep,
+async def job_events(request: Request, job_id: Annotated[str, Depends(stream_job_id)],
                      last_event_id: Annotated[str | None, Header(alias="Last-Event-ID", max_length=50)] = None
                      ) -> AsyncIterator[ServerSentEvent]:
-    job_id = job.id
     r = request.app.state.aioredis
     last = _valid_last(last_event_id)
     ids = _Ids(last)
@@ -152,7 +152,7 @@ def _active(request: Request) -> dict[str, tuple]:
 
 
 @router.get("/events", response_class=EventSourceResponse, summary="SSE: events of every job (for the job list)")
-async def all_events(request: Request, user: CurrentUser,
+async def all_events(request: Request, user: StreamUser,
                      last_event_id: Annotated[str | None, Header(alias="Last-Event-ID", max_length=50)] = None
                      ) -> AsyncIterator[ServerSentEvent]:
     r = request.app.state.aioredis

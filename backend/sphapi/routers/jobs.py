@@ -8,15 +8,16 @@ import shutil
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Response, status
-from sqlalchemy import func, select
+from sqlalchemy import func, select, update
 
 from sphcore.schema import Scenario
 
 from ..deps import DB, CurrentUser, JobDep, SettingsDep, get_publisher, get_sender, require_owner
-from ..models import ACTIVE, TERMINAL, Job, JobTag, utcnow
+from ..models import ACTIVE, TERMINAL, Job, JobTag, Study, User, utcnow
 from ..paths import job_dir
 from ..schemas import JobCreate, JobList, JobOut, JobPatch, JobRerun
 from ..services import estimate_out, limit_errors, plan_out
+from ..textcheck import reject_nul_body, reject_nul_query
 
 log = logging.getLogger(__name__)
 router = APIRouter(prefix="/jobs", tags=["jobs"])
@@ -37,13 +38,23 @@ def job_out(job: Job) -> JobOut:
     return JobOut.model_validate(d)
 
 
+def lock_user(db, user) -> None:
+    """Serialise this user's submissions until the transaction ends: a no-op UPDATE of the user's row takes
+    its row lock on PostgreSQL and the write lock on SQLite, so the active-job count read after it cannot
+    be overtaken by a concurrent insert (count-then-insert is atomic per user)."""
+    db.execute(update(User).where(User.id == user.id).values(is_admin=User.is_admin)
+               .execution_options(synchronize_session=False))
+
+
 def _submit(db, settings, user, sender, publisher, sc: Scenario, name, tags, *, study_id=None, parent_id=None,
             prefix: list) -> Job:
+    reject_nul_body(sc.model_dump(mode="json"), prefix, strip=len(prefix))
     try:
         est, plan = estimate_out(sc), plan_out(sc)
     except (ValueError, ZeroDivisionError, OverflowError, KeyError, TypeError) as exc:
         raise HTTPException(422, [{"loc": prefix, "msg": f"cannot estimate this scenario: {exc}", "type": "value_error"}])
     errs = limit_errors(sc, est, settings, prefix)
+    lock_user(db, user)  # held until the commit below (or the rollback of a refused submission)
     active = db.execute(select(func.count()).select_from(Job).where(Job.owner == user.name, Job.status.in_(ACTIVE))).scalar_one()
     lim = settings.limits.max_active_jobs_per_user
     if active >= lim:
@@ -51,6 +62,7 @@ def _submit(db, settings, user, sender, publisher, sc: Scenario, name, tags, *, 
                      "msg": f"{user.name} has {active} queued or running jobs; the limit max_active_jobs_per_user is {lim}",
                      "type": "limit"})
     if errs:
+        db.rollback()
         raise HTTPException(422, errs)
     job = Job(owner=user.name, name=name or sc.name, scenario=sc.model_dump(mode="json"), plan=plan, estimate=est,
               status="queued", attempt=1, max_attempts=settings.max_attempts, study_id=study_id, parent_id=parent_id,
@@ -72,6 +84,15 @@ def _submit(db, settings, user, sender, publisher, sc: Scenario, name, tags, *, 
 @router.post("", status_code=201, response_model=JobOut, summary="Submit a scenario")
 def create_job(body: JobCreate, db: DB, user: CurrentUser, settings: SettingsDep,
                sender=Depends(get_sender), publisher=Depends(get_publisher)):
+    if body.study_id is not None:
+        st = db.get(Study, body.study_id)
+        if st is None:
+            raise HTTPException(404, [{"loc": ["body", "study_id"], "path": "study_id", "type": "not_found",
+                                       "msg": f"study_id: no study {body.study_id}"}])
+        if not (user.is_admin or st.owner == user.name):
+            raise HTTPException(403, [{"loc": ["body", "study_id"], "path": "study_id", "type": "forbidden",
+                                       "msg": f"study_id: study {st.id} belongs to {st.owner}; only its owner or an "
+                                              "admin may add jobs to it"}])
     job = _submit(db, settings, user, sender, publisher, body.scenario, body.name, body.tags,
                   study_id=body.study_id, prefix=["body", "scenario"])
     return job_out(job)
@@ -89,6 +110,7 @@ def list_jobs(db: DB, user: CurrentUser,
               created_before: Annotated[str | None, Query(min_length=1, max_length=40, json_schema_extra={"format": "date-time"})] = None,
               sort: SortKey = "created_at", order: Literal["asc", "desc"] = "desc",
               limit: Annotated[int, Query(ge=1, le=500)] = 50, offset: Annotated[int, Query(ge=0, le=10**9)] = 0):
+    reject_nul_query(owner=owner, tag=tag, q=q, study_id=study_id)
     stmt = select(Job)
     if status_:
         stmt = stmt.where(Job.status.in_(status_))

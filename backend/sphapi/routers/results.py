@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+import uuid
 from contextlib import contextmanager
 from typing import Annotated, Any
 
 import numpy as np
 from fastapi import APIRouter, HTTPException, Path, Query, Response
 from fastapi.responses import FileResponse
+from starlette.background import BackgroundTask
 
 from ..deps import JobDep, SettingsDep
 from ..paths import result_file
@@ -124,7 +126,22 @@ def get_fragments(job: JobDep, settings: SettingsDep,
             responses={200: {"content": {"application/x-hdf5": {"schema": {"type": "string", "format": "binary"}}}},
                        404: {"description": "no result file"}})
 def get_result_file(job: JobDep, settings: SettingsDep):
+    """A finished job's file as it is; a running job's (or a killed attempt's) file as a consistent copy of
+    the records committed so far (``sphapi.h5copy``), so every download is complete and opens plainly."""
     p = _path(job, settings)
     if p is None:
         raise HTTPException(404, f"job {job.id} has no result file")
-    return FileResponse(p, media_type="application/x-hdf5", filename=f"{job.name or job.id}-{job.id[:8]}.h5".replace("/", "_").replace('"', "_"))
+    name = f"{job.name or job.id}-{job.id[:8]}.h5".replace("/", "_").replace('"', "_")
+    from ..h5copy import committed_copy, opens_plainly
+
+    if job.status in ("succeeded", "failed", "cancelled") and opens_plainly(p):
+        return FileResponse(p, media_type="application/x-hdf5", filename=name)
+    tmp = p.with_name(f".download-{uuid.uuid4().hex}.h5")
+    try:
+        n = committed_copy(p, tmp)
+    except (OSError, KeyError, ValueError) as exc:
+        tmp.unlink(missing_ok=True)
+        raise HTTPException(409, f"result of job {job.id} is not readable yet ({exc}); try again")
+    return FileResponse(tmp, media_type="application/x-hdf5", filename=name,
+                        headers={"Cache-Control": "no-store", "X-Sphlab-Snapshots": str(n)},
+                        background=BackgroundTask(tmp.unlink, missing_ok=True))

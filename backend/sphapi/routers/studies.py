@@ -16,7 +16,8 @@ from ..models import ACTIVE, Job, Study
 from ..schemas import StudyCreate, StudyList, StudyOut
 from ..services import estimate_out, limit_errors
 from ..studies import compute_table, maybe_finish, runs_of
-from .jobs import _submit
+from ..textcheck import reject_nul_body, reject_nul_query
+from .jobs import _submit, lock_user
 
 log = logging.getLogger(__name__)
 router = APIRouter(prefix="/studies", tags=["studies"])
@@ -49,6 +50,7 @@ StudyDep = Annotated[Study, Depends(get_study)]
 def create_study(body: StudyCreate, db: DB, user: CurrentUser, settings: SettingsDep,
                  sender=Depends(get_sender), publisher=Depends(get_publisher)):
     spec = body.study
+    reject_nul_body(spec.model_dump(mode="json"), ["body", "study"], strip=2)
     variants = expand(spec)
     # every run must pass the submission limits before anything is created
     errs = []
@@ -60,6 +62,7 @@ def create_study(body: StudyCreate, db: DB, user: CurrentUser, settings: Setting
                                        "msg": f"run {i}: cannot estimate this scenario: {exc}"}])
         for e in limit_errors(sc, est, settings, ["body", "study", "base"]):
             errs.append(dict(e, msg=f"run {i} ({sc.name}): {e['msg']}"))
+    lock_user(db, user)
     active = db.execute(select(func.count()).select_from(Job).where(Job.owner == user.name, Job.status.in_(ACTIVE))).scalar_one()
     lim = settings.limits.max_active_jobs_per_user
     if active + len(variants) > lim:
@@ -67,6 +70,7 @@ def create_study(body: StudyCreate, db: DB, user: CurrentUser, settings: Setting
                      "msg": f"the study's {len(variants)} runs and {user.name}'s {active} queued or running jobs exceed the limit "
                             f"max_active_jobs_per_user={lim}"})
     if errs:
+        db.rollback()
         raise HTTPException(422, errs[:50])
     st = Study(owner=user.name, name=spec.name, spec=spec.model_dump(mode="json"), status="running",
                job_ids=[], params=[p for p, _ in variants])
@@ -93,6 +97,7 @@ def create_study(body: StudyCreate, db: DB, user: CurrentUser, settings: Setting
 @router.get("", response_model=StudyList, summary="List studies (newest first)")
 def list_studies(db: DB, user: CurrentUser, owner: Annotated[str | None, Query(max_length=64)] = None,
                  limit: Annotated[int, Query(ge=1, le=200)] = 50, offset: Annotated[int, Query(ge=0, le=10**9)] = 0):
+    reject_nul_query(owner=owner)
     stmt = select(Study)
     if owner:
         stmt = stmt.where(Study.owner == owner)
