@@ -1,5 +1,15 @@
-# One image for the API and the workers (the compose file picks the command).
-FROM python:3.11-slim
+# One image for the API and the workers (the compose file picks the command); `docker compose build`.
+# Stage 1 builds the front end (frontend/dist) with Node; stage 2 is the runtime: Python with only
+# requirements.lock (no test tools: those are in requirements-dev.lock) and the built front end.
+FROM node:22-slim AS frontend
+WORKDIR /src/frontend
+COPY frontend/package.json frontend/package-lock.json ./
+RUN npm ci --no-audit --no-fund
+COPY frontend/index.html frontend/tsconfig.json frontend/vite.config.ts ./
+COPY frontend/src ./src
+RUN npm run build
+
+FROM python:3.11-slim AS runtime
 ENV PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1 \
     NUMBA_CACHE_DIR=/var/cache/numba NUMBA_THREADING_LAYER_PRIORITY="omp tbb workqueue" GOMP_SPINCOUNT=10000 HDF5_USE_FILE_LOCKING=FALSE
 WORKDIR /app
@@ -10,8 +20,7 @@ COPY backend ./backend
 COPY examples ./examples
 RUN pip install --no-deps -e . && mkdir -p /data/results /var/cache/numba \
     && useradd --create-home --uid 1000 sphlab && chown -R sphlab /data /var/cache/numba
-# the front end is optional: copy a prebuilt frontend/dist if present (build it with `make frontend`)
-COPY frontend ./frontend
+COPY --from=frontend /src/frontend/dist ./frontend/dist
 USER sphlab
 ENV SPHLAB_DATA_DIR=/data SPHLAB_RESULTS_DIR=/data/results SPHLAB_FRONTEND_DIST=/app/frontend/dist \
     SPHLAB_EXAMPLES_DIR=/app/examples

@@ -10,10 +10,11 @@ export NUMBA_CACHE_DIR ?= $(HOME)/.cache/sphlab/numba
 
 .PHONY: venv frontend browser run test test-core clean
 
-$(BIN)/activate: requirements.lock pyproject.toml
+# runtime (requirements.lock) plus test tools (requirements-dev.lock); the Docker image has only the runtime
+$(BIN)/activate: requirements.lock requirements-dev.lock pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -r requirements.lock
+	$(BIN)/pip install -q -r requirements-dev.lock
 	$(BIN)/pip install -q --no-deps -e .
 	touch $(BIN)/activate
 

@@ -24,6 +24,8 @@ from .routers import auth, events, jobs, results, scenario, studies
 
 log = logging.getLogger("sphapi")
 
+REDIS_CONNECTIONS = 500  # async Redis connections per API process (SSE tails and replays)
+
 
 class BodySizeLimit:
     """ASGI middleware: 413 for bodies above ``max_bytes`` (declared or streamed)."""
@@ -139,8 +141,12 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
     async def lifespan(app: FastAPI):
         import redis.asyncio as aioredis
 
-        app.state.aioredis = aioredis.Redis.from_url(settings.redis_url, socket_connect_timeout=2, retry=None,
-                                                     socket_timeout=None)
+        # SSE: one blocking XREAD connection per followed stream (routers.events._Tail) plus short replays; a
+        # request waits up to 5 s for a free connection instead of failing at once (the default pool of
+        # 100 refused the 101st open stream, which then fell back to polling the job store every second)
+        pool = aioredis.BlockingConnectionPool.from_url(settings.redis_url, max_connections=REDIS_CONNECTIONS,
+                                                        timeout=5, socket_connect_timeout=2, socket_timeout=None)
+        app.state.aioredis = aioredis.Redis(connection_pool=pool, retry=None)
         th = Reaper(app) if reaper else None
         if th:
             th.start()
@@ -150,6 +156,7 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
             if th:
                 th.stop.set()
             await app.state.aioredis.aclose()
+            await pool.disconnect()
 
     app = FastAPI(
         title="sphlab", version=__version__, lifespan=lifespan,

@@ -28,8 +28,19 @@ def submit(c, sc, **kw):
 
 
 def test_health_and_frontend_absent(live_service):
+    import sphapi
+
     with live_service.client() as c:
-        assert c.get(f"{API}/health").json()["ok"] is True
+        h = c.get(f"{API}/health").json()
+        assert h["ok"] is True and h["version"] == sphapi.__version__ and len(h["instance"]) == 16
+        built = (live_service.settings.frontend_dist / "index.html").is_file()
+        r = c.get("/")
+        if built:
+            assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+        else:  # no front end built: nothing is served at /, and API misses stay JSON 404s
+            assert r.status_code == 404 and not r.headers.get("content-type", "").startswith("text/html")
+        r = c.get(f"{API}/no-such-endpoint")
+        assert r.status_code == 404 and r.headers["content-type"] == "application/json"
 
 
 def test_401_without_token(live_service):
@@ -275,6 +286,11 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     first_worker = j["worker"]
     live_service.kill_worker("w1")
     t_kill = time.monotonic()
+    a1 = live_service.results_dir / job["id"] / "attempt-1.h5"
+    from sphcore.io import ResultReader
+
+    with ResultReader(a1) as r1:
+        n_at_kill = r1.n_snapshots
     live_service.start_worker("w2")  # another worker process picks it up
     try:
         # detection: running -> queued with attempt 2 (reaper)
@@ -301,10 +317,10 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     assert j2["resumed_from"] == f"{job['id']}/attempt-1.h5"
     assert j2["result_path"] == f"{job['id']}/attempt-2.h5"
     assert [a["attempt"] for a in j2["attempts"]] == [1]
-    a1 = live_service.results_dir / job["id"] / "attempt-1.h5"
     a2 = live_service.results_dir / j2["result_path"]
-    from sphcore.io import ResultReader
-
+    # the killed attempt's file was repaired: it opens plainly, with the snapshots committed at the kill
+    with h5py.File(a1, "r") as h:
+        assert h["snapshots/time"].shape[0] == n_at_kill
     with ResultReader(a1) as r1:
         n1 = r1.n_snapshots
         t1_last = float(r1.times()[-1])
@@ -321,6 +337,8 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     for f in ("position", "velocity", "density", "internal_energy"):
         np.testing.assert_allclose(fin[f], fref[f], rtol=1e-9, atol=1e-12, err_msg=f)
     # never twice at once: the dead attempt's file stopped growing at the kill, one attempt-2 claim
+    assert n1 == n_at_kill
+    assert [a["attempt"] for a in j2["attempts"]] == [1] and "heartbeat" in j2["attempts"][0]["reason"]
     with live_service.db() as db:
         row = db.get(Job, job["id"])
         assert row.lease_owner is None and row.status == "succeeded"
@@ -448,7 +466,8 @@ def test_cli_client_submit_wait_jobs_fetch(live_service, tmp_path):
     r = run("fetch", jid, "-o", str(tmp_path / "r.h5"))
     assert r.returncode == 0, r.stderr
     with h5py.File(tmp_path / "r.h5", "r") as h:
-        assert len(h.keys()) > 0
+        assert h.attrs["job_id"] == jid and h["snapshots/time"].shape[0] >= 2
+        assert h["snapshots/position"].shape[0] == h["snapshots/time"].shape[0]
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(sod(dx=-1)))
     r = run("submit", str(bad))

@@ -52,7 +52,12 @@ def test_api_conforms(case):
     # rightly accepted (seen in CI: GET /jobs?tag=false -> 200).  Bad bodies are covered by test_api.py.
     from schemathesis.checks import negative_data_rejection, positive_data_acceptance
 
-    case.call_and_validate(headers={"Authorization": f"Bearer {TOKENS['alice']}"},
-                           excluded_checks=[positive_data_acceptance, negative_data_rejection])
-    if case.operation.path.startswith("/api/v1/jobs") and case.method == "POST" and case.path == "/api/v1/jobs":
-        assert not any(SENDER.sent) or all(isinstance(a, int) for _, a in SENDER.sent)
+    before = len(SENDER.sent)
+    resp = case.call_and_validate(headers={"Authorization": f"Bearer {TOKENS['alice']}"},
+                                  excluded_checks=[positive_data_acceptance, negative_data_rejection])
+    if case.method == "POST" and case.path == "/api/v1/jobs":
+        # a created job is sent exactly once, as attempt 1; a refused one is not sent
+        if resp.status_code == 201:
+            assert SENDER.sent[before:] == [(resp.json()["id"], 1)]
+        else:
+            assert SENDER.sent[before:] == []
