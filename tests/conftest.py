@@ -21,6 +21,9 @@ uvicorn.  It yields a :class:`LiveService`:
 ``.logs``                              directory with redis/api/worker logs
 =====================================  =====================================================
 
+``live_stack`` is ``live_service`` parametrised over the job store: SQLite, then a temporary PostgreSQL
+database (``live_service_pg``, dropped afterwards); the fault and scaling tests use it.
+
 Timing knobs for tests: heartbeat 0.5 s, heartbeat timeout 3 s, reaper every 0.5 s.
 Set ``SPHLAB_TEST_KEEP=1`` to keep the temp data dir.
 """
@@ -55,6 +58,9 @@ TEST_ENV = {
     "NUMBA_THREADING_LAYER_PRIORITY": "omp tbb workqueue",
     "GOMP_SPINCOUNT": "10000",
 }
+
+
+PG_ADMIN_DSN = "host=127.0.0.1 port=5432 user=postgres dbname=test"
 
 
 class LiveService:
@@ -125,12 +131,12 @@ class LiveService:
         self.stack.start_redis()
 
 
-@pytest.fixture(scope="session")
-def live_service():
+def _live(database_url: str | None = None):
     from sphapi.launcher import Stack
 
     data = Path(tempfile.mkdtemp(prefix="sphlab-test-"))
-    stack = Stack(data, extra_env=TEST_ENV)
+    env = dict(TEST_ENV, **({"SPHLAB_DATABASE_URL": database_url} if database_url else {}))
+    stack = Stack(data, extra_env=env)
     try:
         yield LiveService(stack, stack.start())
     finally:
@@ -139,3 +145,38 @@ def live_service():
             print(f"\nlive_service data kept in {data}", file=sys.stderr)
         else:
             shutil.rmtree(data, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def live_service():
+    yield from _live()
+
+
+@pytest.fixture(scope="session")
+def live_service_pg():
+    """The same stack on a temporary PostgreSQL database (dropped afterwards); skipped without PostgreSQL."""
+    import uuid
+
+    try:
+        import psycopg
+
+        admin = psycopg.connect(PG_ADMIN_DSN, autocommit=True, connect_timeout=3)
+    except Exception:  # noqa: BLE001
+        pytest.skip("PostgreSQL at 127.0.0.1:5432 not reachable")
+    name = f"sphlab_live_{uuid.uuid4().hex[:10]}"
+    with admin:
+        admin.execute(f'CREATE DATABASE "{name}"')
+    try:
+        yield from _live(f"postgresql+psycopg://postgres@127.0.0.1:5432/{name}")
+    finally:
+        from sphapi.db import engine_for
+
+        engine_for.cache_clear()
+        with psycopg.connect(PG_ADMIN_DSN, autocommit=True) as admin:
+            admin.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
+def live_stack(request):
+    """``live_service`` on SQLite, then on PostgreSQL: the fault and scaling tests run on both job stores."""
+    return request.getfixturevalue("live_service" if request.param == "sqlite" else "live_service_pg")

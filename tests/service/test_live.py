@@ -286,6 +286,9 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     first_worker = j["worker"]
     live_service.kill_worker("w1")
     t_kill = time.monotonic()
+    import datetime as dt
+
+    kill_at = dt.datetime.now(dt.timezone.utc)
     a1 = live_service.results_dir / job["id"] / "attempt-1.h5"
     from sphcore.io import ResultReader
 
@@ -300,8 +303,8 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
 
                 row = db.get(Job, job["id"])
                 status, attempt = row.status, row.attempt
-            if attempt == 2:
-                detected = time.monotonic() - t_kill
+            if attempt == 2:  # the reaper's own detection time (the loop starts after w2 is up)
+                detected = (dt.datetime.fromisoformat(row.attempts[-1]["detected_at"]) - kill_at).total_seconds()
                 break
             assert time.monotonic() - t_kill < 30, "kill not detected in 30 s"
             time.sleep(0.05)
@@ -472,3 +475,21 @@ def test_cli_client_submit_wait_jobs_fetch(live_service, tmp_path):
     bad.write_text(json.dumps(sod(dx=-1)))
     r = run("submit", str(bad))
     assert r.returncode == 1 and "dx" in r.stderr
+
+
+def test_last_event_id_replays_what_a_client_missed(live_service):
+    """A reconnecting client with Last-Event-ID gets exactly the events after that id (served from the
+    Redis stream by the response's own replay, then from the stream's shared reader)."""
+    with live_service.client(live_service.user_token("alice")) as c:
+        job = submit(c, sod(t_end=0.05, interval=0.01), name="replay")
+        first = read_events(c, f"{API}/jobs/{job['id']}/events", timeout=90)
+        assert first[-1]["event"] == "done" and first[-1]["data"]["status"] == "succeeded", first[-1]
+        from_redis = [e for e in first[1:] if e["event"] in ("status", "progress", "snapshot")]
+        assert len(from_redis) >= 3, [e["event"] for e in first]
+        k = 1
+        again = read_events(c, f"{API}/jobs/{job['id']}/events", headers={"Last-Event-ID": from_redis[k]["id"]},
+                            timeout=30)
+    key = lambda e: tuple(map(int, e["id"].split("-")))
+    later = [e for e in first if key(e) > key(from_redis[k])]
+    assert [(e["event"], e["data"]) for e in again] == [(e["event"], e["data"]) for e in later]
+    assert [e["id"] for e in again] == [e["id"] for e in later]

@@ -29,26 +29,26 @@ API = "/api/v1"
 REPO = Path(__file__).resolve().parents[2]
 
 
-def _warm_plan_cache(live_service, sc: dict) -> None:
+def _warm_plan_cache(live_stack, sc: dict) -> None:
     """Compile the Sod plan into the workers' NUMBA_CACHE_DIR first (a cold compile after a core edit takes
     20-30 s, and both workers would pay it at once); a subprocess with the workers' environment, so the cache dir is theirs."""
     code = ("import json, sys; from sphcore.schema import Scenario; from sphcore.runner import setup; "
             "sim = setup(Scenario.model_validate(json.loads(sys.argv[1]))); sim.evaluate(); sim.advance(0, 1e9)")
-    env = dict(live_service.stack.env())
+    env = dict(live_stack.stack.env())
     env["PYTHONPATH"] = str(REPO / "worker") + os.pathsep + env.get("PYTHONPATH", "")
     subprocess.run([sys.executable, "-c", code, json.dumps(sc)], env=env, check=True, timeout=180)
 
 
-def test_batch_spreads_over_two_workers(live_service):
+def test_batch_spreads_over_two_workers(live_stack):
     scenario = sod(dx=0.004, t_end=0.08, interval=0.02)
-    _warm_plan_cache(live_service, scenario)
-    live_service.ensure_worker("w1")
-    live_service.start_worker("w2")
+    _warm_plan_cache(live_stack, scenario)
+    live_stack.ensure_worker("w1")
+    live_stack.start_worker("w2")
     try:
-        mains = {name: live_service.stack.workers[name].pid for name in ("w1", "w2")}
+        mains = {name: live_stack.stack.workers[name].pid for name in ("w1", "w2")}
         by_main = {pid: name for name, pid in mains.items()}
-        tok = live_service.user_token("scaler")
-        with live_service.client(tok) as c:
+        tok = live_stack.user_token("scaler")
+        with live_stack.client(tok) as c:
             ids = []
             for k in range(4):
                 # ~1 s each: long enough that a free worker takes the next job before the busy one finishes
@@ -82,4 +82,4 @@ def test_batch_spreads_over_two_workers(live_service):
         names = set(ran_on.values())
         assert {"w1", "w2"} <= names, ran_on
     finally:
-        live_service.stop_worker("w2")
+        live_stack.stop_worker("w2")

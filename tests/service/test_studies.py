@@ -86,24 +86,39 @@ def test_sod_study_three_resolutions(live_service):
 
 
 def test_study_survives_a_worker_restart(live_service):
-    """The worker dies during the study: the reaper re-queues its run, the last run to end collects the table."""
+    """The worker dies during a run of the study: the reaper re-queues that run (attempt 2, reason
+    "heartbeat"), and the last run to end collects the table."""
     tok = live_service.user_token("stella")
+    spec = {"name": "sod-restart", "axes": {"dx": [0.002, 0.001]}, "estimate": False,
+            # a few seconds per run, so that the kill lands in the middle of one
+            "base": sod(dx=0.002, t_end=0.2, interval=0.02, reference="sod_shock_tube")}
     with live_service.client(tok) as c:
-        r = c.post(f"{API}/studies", json={"study": dict(_spec("sod-restart", [0.01, 0.005]), estimate=False)})
+        r = c.post(f"{API}/studies", json={"study": spec})
         assert r.status_code == 201, r.text
         sid = r.json()["id"]
         t0 = time.monotonic()
-        while time.monotonic() - t0 < 60:
+        victim = None
+        while victim is None and time.monotonic() - t0 < 90:
             st = c.get(f"{API}/studies/{sid}").json()
-            if any(x["status"] == "running" for x in st["runs"]):
-                break
+            for run in st["runs"]:
+                if run["status"] == "running":
+                    j = c.get(f"{API}/jobs/{run['job_id']}").json()
+                    if j["status"] == "running" and (j["n_snapshots"] or 0) >= 1:  # mid-run, not starting
+                        victim = j
+                        break
             time.sleep(0.05)
+        assert victim is not None, "no run of the study was seen running: the kill would land between runs"
         live_service.kill_worker("w1")
         live_service.start_worker("w1")
         st = _wait_study(c, sid)
         assert st["status"] == "succeeded", st
         assert [r["status"] for r in st["table"]["rows"]] == ["succeeded", "succeeded"]
         assert all(r["error"] is not None for r in st["table"]["rows"])
+        killed = c.get(f"{API}/jobs/{victim['id']}").json()
+    assert killed["status"] == "succeeded" and killed["attempt"] == 2, killed
+    assert [a["attempt"] for a in killed["attempts"]] == [1]
+    assert "heartbeat" in killed["attempts"][0]["reason"], killed["attempts"]
+    assert killed["resumed_from"] == f"{victim['id']}/attempt-1.h5"
 
 
 def test_study_validation_and_limits(live_service):
