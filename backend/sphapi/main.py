@@ -24,6 +24,8 @@ from .routers import auth, events, jobs, results, scenario, studies
 
 log = logging.getLogger("sphapi")
 
+REDIS_CONNECTIONS = 500  # async Redis connections per API process (SSE tails and replays)
+
 
 class BodySizeLimit:
     """ASGI middleware: 413 for bodies above ``max_bytes`` (declared or streamed)."""
@@ -87,6 +89,22 @@ class SPAStatic(StaticFiles):
             raise
 
 
+def repair_result(s, job_id: str, settings) -> None:
+    """Replace a lost attempt's result file (SWMR flags still set) by its committed copy (``sphapi.h5copy``)."""
+    from .h5copy import repair
+    from .models import Job
+    from .paths import result_file
+
+    job = s.get(Job, job_id)
+    p = result_file(settings, job.result_path) if job is not None else None
+    if p is not None:
+        try:
+            if repair(p):
+                log.info("job %s: lost attempt's file %s repaired", job_id, p.name)
+        except Exception as exc:  # noqa: BLE001 - downloads still copy it on the fly
+            log.warning("job %s: repairing %s failed: %s", job_id, p, exc)
+
+
 class Reaper(threading.Thread):
     """Looks for running jobs whose heartbeat stopped (see ``sphapi.lifecycle.reap``)."""
 
@@ -107,6 +125,8 @@ class Reaper(threading.Thread):
                         from .studies import finish_studies_of
 
                         finish_studies_of(s, done, st.settings)
+                    for jid in done:  # the lost attempt's file opens plainly from now on
+                        repair_result(s, jid, st.settings)
             except Exception as exc:  # noqa: BLE001 - keep reaping
                 log.warning("reaper pass failed: %s", exc)
 
@@ -121,8 +141,12 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
     async def lifespan(app: FastAPI):
         import redis.asyncio as aioredis
 
-        app.state.aioredis = aioredis.Redis.from_url(settings.redis_url, socket_connect_timeout=2, retry=None,
-                                                     socket_timeout=None)
+        # SSE: one blocking XREAD connection per followed stream (routers.events._Tail) plus short replays; a
+        # request waits up to 5 s for a free connection instead of failing at once (the default pool of
+        # 100 refused the 101st open stream, which then fell back to polling the job store every second)
+        pool = aioredis.BlockingConnectionPool.from_url(settings.redis_url, max_connections=REDIS_CONNECTIONS,
+                                                        timeout=5, socket_connect_timeout=2, socket_timeout=None)
+        app.state.aioredis = aioredis.Redis(connection_pool=pool, retry=None)
         th = Reaper(app) if reaper else None
         if th:
             th.start()
@@ -132,6 +156,7 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
             if th:
                 th.stop.set()
             await app.state.aioredis.aclose()
+            await pool.disconnect()
 
     app = FastAPI(
         title="sphlab", version=__version__, lifespan=lifespan,

@@ -28,8 +28,19 @@ def submit(c, sc, **kw):
 
 
 def test_health_and_frontend_absent(live_service):
+    import sphapi
+
     with live_service.client() as c:
-        assert c.get(f"{API}/health").json()["ok"] is True
+        h = c.get(f"{API}/health").json()
+        assert h["ok"] is True and h["version"] == sphapi.__version__ and len(h["instance"]) == 16
+        built = (live_service.settings.frontend_dist / "index.html").is_file()
+        r = c.get("/")
+        if built:
+            assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+        else:  # no front end built: nothing is served at /, and API misses stay JSON 404s
+            assert r.status_code == 404 and not r.headers.get("content-type", "").startswith("text/html")
+        r = c.get(f"{API}/no-such-endpoint")
+        assert r.status_code == 404 and r.headers["content-type"] == "application/json"
 
 
 def test_401_without_token(live_service):
@@ -275,6 +286,14 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     first_worker = j["worker"]
     live_service.kill_worker("w1")
     t_kill = time.monotonic()
+    import datetime as dt
+
+    kill_at = dt.datetime.now(dt.timezone.utc)
+    a1 = live_service.results_dir / job["id"] / "attempt-1.h5"
+    from sphcore.io import ResultReader
+
+    with ResultReader(a1) as r1:
+        n_at_kill = r1.n_snapshots
     live_service.start_worker("w2")  # another worker process picks it up
     try:
         # detection: running -> queued with attempt 2 (reaper)
@@ -284,8 +303,8 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
 
                 row = db.get(Job, job["id"])
                 status, attempt = row.status, row.attempt
-            if attempt == 2:
-                detected = time.monotonic() - t_kill
+            if attempt == 2:  # the reaper's own detection time (the loop starts after w2 is up)
+                detected = (dt.datetime.fromisoformat(row.attempts[-1]["detected_at"]) - kill_at).total_seconds()
                 break
             assert time.monotonic() - t_kill < 30, "kill not detected in 30 s"
             time.sleep(0.05)
@@ -301,10 +320,10 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     assert j2["resumed_from"] == f"{job['id']}/attempt-1.h5"
     assert j2["result_path"] == f"{job['id']}/attempt-2.h5"
     assert [a["attempt"] for a in j2["attempts"]] == [1]
-    a1 = live_service.results_dir / job["id"] / "attempt-1.h5"
     a2 = live_service.results_dir / j2["result_path"]
-    from sphcore.io import ResultReader
-
+    # the killed attempt's file was repaired: it opens plainly, with the snapshots committed at the kill
+    with h5py.File(a1, "r") as h:
+        assert h["snapshots/time"].shape[0] == n_at_kill
     with ResultReader(a1) as r1:
         n1 = r1.n_snapshots
         t1_last = float(r1.times()[-1])
@@ -321,6 +340,8 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     for f in ("position", "velocity", "density", "internal_energy"):
         np.testing.assert_allclose(fin[f], fref[f], rtol=1e-9, atol=1e-12, err_msg=f)
     # never twice at once: the dead attempt's file stopped growing at the kill, one attempt-2 claim
+    assert n1 == n_at_kill
+    assert [a["attempt"] for a in j2["attempts"]] == [1] and "heartbeat" in j2["attempts"][0]["reason"]
     with live_service.db() as db:
         row = db.get(Job, job["id"])
         assert row.lease_owner is None and row.status == "succeeded"
@@ -364,7 +385,9 @@ def test_session_cookie_for_eventsource(live_service):
         assert c.get(f"{API}/auth/me").json()["name"] == "carol"  # cookie only, no header
         ev = read_events(c, f"{API}/events", stop=lambda e: e["event"] == "hello", timeout=10)
         assert ev[0]["event"] == "hello"
-        c.delete(f"{API}/auth/session")
+        assert c.delete(f"{API}/auth/session").status_code == 403  # cookie-authenticated: needs this site's Origin
+        assert c.delete(f"{API}/auth/session", headers={"Origin": live_service.base_url}).status_code == 204
+        assert c.get(f"{API}/auth/me").status_code == 401
         c.cookies.clear()
         assert c.get(f"{API}/auth/me").status_code == 401
 
@@ -446,8 +469,27 @@ def test_cli_client_submit_wait_jobs_fetch(live_service, tmp_path):
     r = run("fetch", jid, "-o", str(tmp_path / "r.h5"))
     assert r.returncode == 0, r.stderr
     with h5py.File(tmp_path / "r.h5", "r") as h:
-        assert len(h.keys()) > 0
+        assert h.attrs["job_id"] == jid and h["snapshots/time"].shape[0] >= 2
+        assert h["snapshots/position"].shape[0] == h["snapshots/time"].shape[0]
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(sod(dx=-1)))
     r = run("submit", str(bad))
     assert r.returncode == 1 and "dx" in r.stderr
+
+
+def test_last_event_id_replays_what_a_client_missed(live_service):
+    """A reconnecting client with Last-Event-ID gets exactly the events after that id (served from the
+    Redis stream by the response's own replay, then from the stream's shared reader)."""
+    with live_service.client(live_service.user_token("alice")) as c:
+        job = submit(c, sod(t_end=0.05, interval=0.01), name="replay")
+        first = read_events(c, f"{API}/jobs/{job['id']}/events", timeout=90)
+        assert first[-1]["event"] == "done" and first[-1]["data"]["status"] == "succeeded", first[-1]
+        from_redis = [e for e in first[1:] if e["event"] in ("status", "progress", "snapshot")]
+        assert len(from_redis) >= 3, [e["event"] for e in first]
+        k = 1
+        again = read_events(c, f"{API}/jobs/{job['id']}/events", headers={"Last-Event-ID": from_redis[k]["id"]},
+                            timeout=30)
+    key = lambda e: tuple(map(int, e["id"].split("-")))
+    later = [e for e in first if key(e) > key(from_redis[k])]
+    assert [(e["event"], e["data"]) for e in again] == [(e["event"], e["data"]) for e in later]
+    assert [e["id"] for e in again] == [e["id"] for e in later]
