@@ -35,6 +35,42 @@ def test_max_principal_stress_3d_matches_eigvalsh(kind):
         assert abs(got - ref[-1]) <= 1e-10 * np.abs(ref).max()
 
 
+#: the damaged stress (Pa) of particle 81076 at step 36 of the 1.0 mm basalt impact (113,408 particles): the
+#: leading edge of the stress wave's numerical precursor. Unscaled, the deflation's cross products of this
+#: tensor (|sigma|^4 ~ 1e-328) underflowed to zero and the division by their norm raised ZeroDivisionError
+#: inside the parallel particle loop (issue #16).
+PRECURSOR = np.array([
+    [9.4930605096872922e-83, -9.3231051038860863e-83, 1.9652017863501681e-82],
+    [-9.3231051038860863e-83, 1.0496878911262839e-82, 1.8648093948883657e-82],
+    [1.9652017863501681e-82, 1.8648093948883657e-82, -1.9989939420950126e-82],
+])
+
+
+def _upper(a):
+    return a[0, 0], a[0, 1], a[0, 2], a[1, 1], a[1, 2], a[2, 2]
+
+
+def test_max_principal_stress_3d_of_the_wave_precursor():
+    ref = np.linalg.eigvalsh(PRECURSOR * 1e82)[-1] * 1e-82
+    assert abs(dm.max_principal_stress_3d(*_upper(PRECURSOR)) - ref) <= 2e-15 * abs(ref)
+
+
+@pytest.mark.parametrize("kind", ["generic", "pair_low", "pair_high", "triple"])
+def test_max_principal_stress_3d_at_every_scale(kind):
+    """Homogeneous of degree 1 from 1e-300 to 1e300 (tiny precursor stresses to overflow-sized ones).
+
+    Measured 2026-12-16: at most 1.05e-15 max|lambda| over 50 pair_high matrices a decade; the
+    unscaled deflation raised ZeroDivisionError for 1e-160 <= |sigma| <= 1e-80 and 1e80 <= |sigma| <= 1e155."""
+    rng = np.random.default_rng(11)
+    for exponent in range(-300, 301, 10):
+        for _ in range(10):
+            a = random_symmetric(rng, kind)
+            a /= np.abs(a).max()
+            lam = np.linalg.eigvalsh(a)
+            got = dm.max_principal_stress_3d(*_upper(a * 10.0**exponent)) / 10.0**exponent
+            assert abs(got - lam[-1]) <= 4e-15 * np.abs(lam).max(), (exponent, got, lam)
+
+
 def test_max_principal_stress_3d_diagonal_and_1d_2d():
     assert dm.max_principal_stress_3d(-1.0, 0.0, 0.0, 3.0, 0.0, 2.0) == 3.0
     assert dm.max_principal_stress_1d(-5.0) == -5.0

@@ -142,3 +142,35 @@ def test_basalt_impact_damage_from_the_impact_site(tmp_path):
     assert 0.0 < fr["largest_fraction"] <= 1.0
     series = rd.series()["damaged_fraction"]
     assert series[0] == 0.0 and series[-1] > 0.0 and np.all(np.diff(series) >= -1e-12)  # damage never heals
+
+
+def test_stress_wave_precursor_does_not_stop_a_3d_fracture_run():
+    """A 3-D fracture run steps through the stress wave's numerical precursor (issue #16).
+
+    Each right-hand side spreads the stress by one kernel support, so ahead of the wave the stress falls
+    by about 1e-5 per step (four particle layers here). In this 2 x 2 x 100 particle basalt column struck
+    end on by nylon, |S| reaches 1e-84 Pa by step 19; the unscaled 3-D principal-stress deflation raised
+    ZeroDivisionError for 1e-160 <= |sigma| <= 1e-80 Pa and stopped the run there (as it stopped the 1.0 mm
+    and 0.95 mm basalt impacts at step 36 and 34).
+    """
+    dx, length, width = 0.001, 0.1, 0.002
+    sc = example(
+        "basalt_impact",
+        bodies=[
+            {"name": "column", "material": "basalt", "shape": {"kind": "box", "min": [0.0, 0.0, 0.0], "max": [width, width, length]}, "dx": dx},
+            {"name": "striker", "material": "nylon", "dx": dx, "velocity": [0.0, 0.0, -200.0],
+             "shape": {"kind": "box", "min": [0.0, 0.0, length + dx], "max": [width, width, length + 5 * dx]}},
+        ],
+        time={"t_end": 2e-6},
+        output={"snapshot_interval": 2e-6},
+    )
+    sim = setup(sc)
+    sim.compile()
+    steps, code, _ = sim.advance(20, sc.time.t_end)
+    assert (steps, code) == (20, 0)
+    size = np.abs(sim.arrays["S"]).max(axis=(1, 2))
+    assert np.count_nonzero((size > 1e-160) & (size < 1e-80)) >= 4  # the magnitudes that stopped the run
+    while sim.t < sc.time.t_end * (1 - 1e-12):
+        steps, code, bad = sim.advance(200, sc.time.t_end)
+        assert code == 0, (code, bad, sim.step)
+    assert sim.step > 60 and np.all(np.isfinite(sim.arrays["S"])) and np.all(np.isfinite(sim.arrays["dmg"]))

@@ -49,40 +49,56 @@ def max_principal_stress_2d(sxx: float, sxy: float, syy: float, szz: float) -> f
 def max_principal_stress_3d(sxx: float, sxy: float, sxz: float, syy: float, syz: float, szz: float) -> float:
     """Largest eigenvalue of the symmetric 3x3 stress, closed form (Smith 1961 trigonometric method).
 
-    With q = tr/3, p = sqrt(|A - qI|_F^2 / 6), r = det((A - qI)/p)/2 = cos(3 phi), the eigenvalues
-    are q + 2p cos(phi + 2 pi l/3), l = 0, 1, 2. The largest one, q + 2p cos(phi), is accurate for
-    r >= 0. For r < 0 it loses half the digits as the two largest eigenvalues merge (r -> -1), so
-    there the smallest one (accurate, well separated by >= sqrt(3) p) is deflated: its eigenvector
-    v is a cross product of rows of A - lambda_3 I, and the answer is the larger eigenvalue of A
-    restricted to the plane normal to v (a 2x2 problem solved with hypot, no cancellation).
+    With q = tr/3, B = A - qI, p = sqrt(|B|_F^2 / 6) and Bn = B/p, r = det(Bn)/2 = cos(3 phi), the
+    eigenvalues are q + 2p cos(phi + 2 pi l/3), l = 0, 1, 2. The largest one, q + 2p cos(phi), is
+    accurate for r >= 0. For r < 0 it loses half the digits as the two largest eigenvalues merge
+    (r -> -1), so there the smallest eigenvalue of Bn, mu_3 = 2 cos(phi + 2 pi/3) (accurate, at least
+    sqrt(3) below the others), is deflated: its eigenvector v is the longest cross product of two rows
+    of Bn - mu_3 I, and the answer is q + p times the larger eigenvalue of Bn restricted to the plane
+    normal to v (a 2x2 problem solved with hypot, no cancellation).
+
+    The result is homogeneous of degree 1 in the stress, and so is every step: B is first scaled by the
+    power of two 2^-e that brings its largest entry into [0.5, 1) (exact, no rounding), and the
+    deflation works on Bn, whose entries are O(1) and whose longest row cross product has norm >= sqrt(3).
+    Nothing underflows or overflows for any finite stress: unscaled, the cross products' squared norms
+    go as |sigma|^4 and reach zero below |sigma| ~ 1e-81 Pa, values the stress takes at the leading
+    edge of a wave's numerical precursor (docs/physics.md, section 9).
     """
-    off = sxy * sxy + sxz * sxz + syz * syz
-    if off == 0.0:
+    if sxy == 0.0 and sxz == 0.0 and syz == 0.0:
         return max(sxx, max(syy, szz))
     q = (sxx + syy + szz) / 3.0
     a = sxx - q
     b = syy - q
     c = szz - q
-    p = math.sqrt((a * a + b * b + c * c + 2.0 * off) / 6.0)
+    big = max(max(abs(a), abs(b)), max(abs(c), max(abs(sxy), max(abs(sxz), abs(syz)))))
+    e = math.frexp(big)[1]  # big = f 2^e, f in [0.5, 1): scaling by 2^-e is exact
+    a = math.ldexp(a, -e)
+    b = math.ldexp(b, -e)
+    c = math.ldexp(c, -e)
+    bxy = math.ldexp(sxy, -e)
+    bxz = math.ldexp(sxz, -e)
+    byz = math.ldexp(syz, -e)
+    p = math.sqrt((a * a + b * b + c * c + 2.0 * (bxy * bxy + bxz * bxz + byz * byz)) / 6.0)  # >= 0.5/sqrt(6)
+    scale = math.ldexp(p, e)  # p of the unscaled B
     a /= p
     b /= p
     c /= p
-    bxy = sxy / p
-    bxz = sxz / p
-    byz = syz / p
+    bxy /= p
+    bxz /= p
+    byz /= p
     r = 0.5 * (a * (b * c - byz * byz) - bxy * (bxy * c - byz * bxz) + bxz * (bxy * byz - b * bxz))
     r = min(1.0, max(-1.0, r))
     phi = math.acos(r) / 3.0
     if r >= 0.0:
-        return q + 2.0 * p * math.cos(phi)
-    smallest = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
-    # eigenvector of the smallest eigenvalue: the longest cross product of two rows of A - smallest I
-    m00 = sxx - smallest
-    m11 = syy - smallest
-    m22 = szz - smallest
-    c01x, c01y, c01z = sxy * syz - sxz * m11, sxz * sxy - m00 * syz, m00 * m11 - sxy * sxy
-    c02x, c02y, c02z = sxy * m22 - sxz * syz, sxz * sxz - m00 * m22, m00 * syz - sxy * sxz
-    c12x, c12y, c12z = m11 * m22 - syz * syz, syz * sxz - sxy * m22, sxy * syz - m11 * sxz
+        return q + 2.0 * scale * math.cos(phi)
+    smallest = 2.0 * math.cos(phi + 2.0 * math.pi / 3.0)  # of Bn, in [-2, -sqrt(3)]
+    # eigenvector of the smallest eigenvalue: the longest cross product of two rows of Bn - smallest I
+    m00 = a - smallest
+    m11 = b - smallest
+    m22 = c - smallest
+    c01x, c01y, c01z = bxy * byz - bxz * m11, bxz * bxy - m00 * byz, m00 * m11 - bxy * bxy
+    c02x, c02y, c02z = bxy * m22 - bxz * byz, bxz * bxz - m00 * m22, m00 * byz - bxy * bxz
+    c12x, c12y, c12z = m11 * m22 - byz * byz, byz * bxz - bxy * m22, bxy * byz - m11 * bxz
     n01 = c01x * c01x + c01y * c01y + c01z * c01z
     n02 = c02x * c02x + c02y * c02y + c02z * c02z
     n12 = c12x * c12x + c12y * c12y + c12z * c12z
@@ -107,16 +123,16 @@ def max_principal_stress_3d(sxx: float, sxy: float, sxz: float, syy: float, syz:
     uy /= norm
     uz /= norm
     wx, wy, wz = vy * uz - vz * uy, vz * ux - vx * uz, vx * uy - vy * ux
-    aux = sxx * ux + sxy * uy + sxz * uz
-    auy = sxy * ux + syy * uy + syz * uz
-    auz = sxz * ux + syz * uy + szz * uz
-    awx = sxx * wx + sxy * wy + sxz * wz
-    awy = sxy * wx + syy * wy + syz * wz
-    awz = sxz * wx + syz * wy + szz * wz
+    aux = a * ux + bxy * uy + bxz * uz
+    auy = bxy * ux + b * uy + byz * uz
+    auz = bxz * ux + byz * uy + c * uz
+    awx = a * wx + bxy * wy + bxz * wz
+    awy = bxy * wx + b * wy + byz * wz
+    awz = bxz * wx + byz * wy + c * wz
     uu = ux * aux + uy * auy + uz * auz
     uw = wx * aux + wy * auy + wz * auz
     ww = wx * awx + wy * awy + wz * awz
-    return 0.5 * (uu + ww) + math.hypot(0.5 * (uu - ww), uw)
+    return q + scale * (0.5 * (uu + ww) + math.hypot(0.5 * (uu - ww), uw))
 
 
 @njit(cache=True, fastmath=False)
