@@ -2,8 +2,9 @@
 
 The core advances in chunks of steps (about half a second of wall time each) and returns to Python
 between them for progress, cancellation, snapshots and guards: signals do not reach a running Numba
-loop.  A guard trip or a non-finite value ends the run with a diagnostic naming the particle, the
-quantity and the time; every snapshot written so far stays readable.
+loop.  A guard trip, a non-finite value or an exception raised inside the compiled step (step_errors.py)
+ends the run with a diagnostic naming the particle, the quantity and the time; every snapshot written so far
+stays readable.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from .kernels import KERNELS
 from .particles import build_particles
 from .schema.plan import Plan, resolve_plan
 from .schema.scenario import Scenario
+from .step_errors import StepError, step_error_diagnostic
 
 SERIES = {
     "time": (),
@@ -130,7 +132,10 @@ class Simulation:
     def evaluate(self) -> float:
         """One right-hand side at the current state (fills p, cs, derivatives); returns dt."""
         self.rates_current = True
-        return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
+        try:
+            return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
+        except Exception as exc:  # raised inside the compiled right-hand side
+            raise StepError(exc, 0) from exc
 
     def compile(self) -> float:
         """Compile (or load from the Numba cache) every function of the plan under the plan's inter-process
@@ -143,14 +148,24 @@ class Simulation:
     def advance(self, max_steps: int, t_stop: float) -> tuple[int, int, int]:
         """Up to ``max_steps`` steps towards ``t_stop``. The leapfrog loop starts from the rates of the current
         state and ends every step with them; they are evaluated here first after setup or a restore (code that
-        writes into ``arrays`` by hand sets ``rates_current = False``)."""
+        writes into ``arrays`` by hand sets ``rates_current = False``). An exception raised inside the compiled
+        step becomes a ``StepError``; ``t`` and ``step`` then include the steps completed before it."""
         if self.plan.integrator == "leapfrog" and not self.rates_current:
             self.evaluate()
         numba.set_num_threads(threads_for(self.n))
         if len(self.hist) < max_steps:
             self.hist = np.zeros((max_steps, len(HISTORY)))
             self.arrays["hist"] = self.hist
-        steps, t, code, bad = self.mod.advance(max_steps, self.t, t_stop, *self.args())
+        self.hist[:, H["time"]] = np.nan  # rows of completed steps get their time: counted if the step raises
+        try:
+            steps, t, code, bad = self.mod.advance(max_steps, self.t, t_stop, *self.args())
+        except Exception as exc:  # raised inside the compiled step: keep the steps completed before it
+            finite = np.isfinite(self.hist[:max_steps, H["time"]])
+            done = len(finite) if finite.all() else int(finite.argmin())
+            if done:
+                self.t = float(self.hist[done - 1, H["time"]])
+                self.step += done
+            raise StepError(exc, done) from exc
         self.t = t
         self.step += steps
         return steps, code, bad
@@ -576,7 +591,11 @@ def run_scenario(
     setup_s = time.perf_counter() - wall0
     # compile (or load from cache) every function of the plan before timing the steps
     tc = time.perf_counter()
-    dt0 = sim.compile()
+    initial_error = None  # the initial state's right-hand side raised: the run fails with its diagnostic
+    try:
+        dt0 = sim.compile()
+    except StepError as err:
+        initial_error, dt0 = err, math.inf
     compile_s = time.perf_counter() - tc
     # time-step-collapse guard: trip when dt < guards.dt_min_fraction * (dt of the initial state; also on resume)
     dt_ref = min(dt0, sc.integrator.dt_max or math.inf)
@@ -584,13 +603,17 @@ def run_scenario(
         sim.arrays["prm"][P["dt_min"]] = sc.guards.dt_min_fraction * dt_ref
     resumed = None
     snap_index = 0
-    sim.evaluate()
+    if initial_error is None:
+        sim.evaluate()
     # energy and momenta are measured against the scenario's own t = 0 state, also when resuming
     ref, p_scale, l_scale = _conservation_reference(sim)
     if resume_from is not None:
         _restore(sim, Path(resume_from))
         resumed = str(resume_from)
-        dt0 = sim.evaluate()
+        try:
+            dt0 = sim.evaluate()
+        except StepError as err:
+            initial_error = initial_error or err
         row0 = _initial_row(sim)
     else:
         row0 = ref
@@ -657,13 +680,22 @@ def run_scenario(
     t_begin = sim.t
     steps_since_sort = 0
     try:
+        if initial_error is not None:
+            raise initial_error
         while sim.t < t_end * (1 - 1e-12) and sim.step < sc.time.max_steps:
             if control.should_stop():
                 status = "cancelled"
                 break
             n_max = min(chunk, sc.time.max_steps - sim.step)
             t0 = time.perf_counter()
-            steps, code, bad = sim.advance(n_max, next_snap)
+            try:
+                steps, code, bad = sim.advance(n_max, next_snap)
+            except StepError as err:  # the steps completed before it go into the series; diagnosed below
+                step_s += time.perf_counter() - t0
+                if err.steps:
+                    writer.append_series(_series_rows(sim.hist[:err.steps], (time.perf_counter() - t0) / err.steps))
+                    last = sim.hist[err.steps - 1].copy()
+                raise
             el = time.perf_counter() - t0
             step_s += el
             if steps:
@@ -718,6 +750,9 @@ def run_scenario(
         if status == "succeeded" and sim.t < t_end * (1 - 1e-12) and sim.step >= sc.time.max_steps:
             status, error = "failed", f"time.max_steps = {sc.time.max_steps} reached at t = {sim.t:.6g} s before t_end"
             diagnostic = {"quantity": "max_steps", "time": sim.t, "step": sim.step, "particles": [], "message": error}
+    except StepError as err:  # raised inside the compiled step: named like a guard trip (step_errors.py)
+        diagnostic = step_error_diagnostic(sim, err)
+        status, error = "failed", diagnostic["message"]
     except Exception as exc:  # a bug or a resource error: keep what was written
         status, error = "failed", f"{type(exc).__name__}: {exc}"
         diagnostic = {"quantity": "exception", "time": sim.t, "step": sim.step, "particles": [], "message": error}
