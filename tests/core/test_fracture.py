@@ -149,9 +149,10 @@ def test_stress_wave_precursor_does_not_stop_a_3d_fracture_run():
 
     Each right-hand side spreads the stress by one kernel support, so ahead of the wave the stress falls
     by about 1e-5 per step (four particle layers here). In this 2 x 2 x 100 particle basalt column struck
-    end on by nylon, |S| reaches 1e-84 Pa by step 19; the unscaled 3-D principal-stress deflation raised
-    ZeroDivisionError for 1e-160 <= |sigma| <= 1e-80 Pa and stopped the run there (as it stopped the 1.0 mm
-    and 0.95 mm basalt impacts at step 36 and 34).
+    end on by nylon, |S| is below 1e-80 Pa at the precursor's leading edge from step 19 on. The unscaled 3-D
+    principal-stress deflation divided by zero for 1e-160 <= |sigma| <= 1e-80 Pa: it stopped this run in
+    step 55 at the column's far end (particle 0, |S| = 7e-90 Pa), as it stopped the 1.0 mm and 0.95 mm
+    basalt impacts after 36 and 34 steps.
     """
     dx, length, width = 0.001, 0.1, 0.002
     sc = example(
