@@ -93,22 +93,36 @@ def _cracks(rd, width: float) -> int:
     return int(np.sum(cut[1:] & ~cut[:-1]) + cut[0])
 
 
+#: Regression bands, measured 2026-12-16 (seed 2024, dx = 0.04): broken fraction (D > 0.99) 0.2064 at v = 5e-3 and
+#: 0.3042 at 2e-2. Over seeds 1-7 the same runs give 0.164-0.227 and 0.302-0.327; the bands hold that scatter, so
+#: a change that moves a seed's result out of them moved it more than the flaw draw does.
+BROKEN_SLOW = (0.16, 0.25)
+BROKEN_FAST = (0.28, 0.35)
+
+
 def test_tensile_rod_damage_localises_and_rate_dependence(tmp_path):
-    """Damage concentrates in a few transverse cracks; faster pulling gives more fragments (Grady 1982)."""
+    """Damage concentrates in a few transverse cracks; pulling 4x faster gives 4^(2/3) = 2.52x the cracks (Grady 1982).
+
+    Grady's crack spacing s ~ rate^(-2/3) predicts N_fast / N_slow = 2.52. Measured (seed 2024): 4 and 10 cracks, 2.5.
+    The band [9/5, 11/3] is the ratio with one crack more or fewer on each count: it excludes rate independence
+    (1.0), the one-third power (1.59) and a linear law (4.0). (Seeds 1-7 give 2.0, 2.67, 1.5, 2.67, 2.0, 2.25, 1.57;
+    summed over all eight, 73 / 36 = 2.03: at 3-7 cracks a single seed resolves the exponent only roughly.)
+    """
     sc, slow = _rod(0.005, tmp_path)
     _, fast = _rod(0.02, tmp_path)
-    for rd in (slow, fast):
+    for rd, (lo, hi) in ((slow, BROKEN_SLOW), (fast, BROKEN_FAST)):
         dmg = rd.snapshot(rd.n_snapshots - 1, ["damage"])["damage"]
         broken = np.mean(dmg > 0.99)
-        assert 0.005 < broken < 0.4, broken  # cracked, but localised: most of the rod is intact
+        assert lo < broken < hi, broken  # regression band (above): cracked, but localised
         assert np.mean(dmg < 0.1) > 0.35  # a bimodal field, not uniform softening
     n_slow = _cracks(slow, 0.08)
     n_fast = _cracks(fast, 0.08)
     assert n_slow >= 1
+    assert 9 / 5 <= n_fast / n_slow <= 11 / 3, (n_slow, n_fast)
     f_slow = slow.fragments(slow.n_snapshots - 1)["count"]
     f_fast = fast.fragments(fast.n_snapshots - 1)["count"]
+    # 2 and 4 fragments with seed 2024; over seeds 1-7 the count orders only 4 of 7 pairs (2-4 fragments a run)
     assert f_fast > f_slow, (f_slow, f_fast, n_slow, n_fast)
-    assert n_fast > n_slow
 
 
 def test_basalt_impact_damage_from_the_impact_site(tmp_path):
