@@ -125,12 +125,28 @@ def test_tensile_rod_damage_localises_and_rate_dependence(tmp_path):
     assert f_fast > f_slow, (f_slow, f_fast, n_slow, n_fast)
 
 
+#: Nakamura & Fujiwara (1991): a 6 cm basalt sphere of 2.7 g/cm^3 (305.4 g) hit by a 0.2 g nylon sphere (r = 3.43 mm,
+#: 1.185 g/cm^3) at 3.2 km/s; presets and radii of examples/basalt_impact.json give these masses in the continuum
+TARGET_MASS = 4.0 / 3.0 * np.pi * 0.03**3 * 2700.0
+PROJECTILE_MASS = 4.0 / 3.0 * np.pi * 0.00343**3 * 1185.0
+
+#: Regression bands, measured 2026-12-16 for the coarse head-on run below (seed 1991, 1 thread): largest fragment 0.2659
+#: of the total mass at 24 us, 40 fragments, the largest moving at 5.42 m/s. Seeds 1, 2, 3 give 0.2740 / 0.2665 /
+#: 0.2590, 39 fragments each, 5.40-5.47 m/s: the bands hold that scatter. They are not a comparison with the experiment:
+#: its 31 % and 1.35 m/s are for 30 degree incidence once fragmentation has ended (and an MPM reproduction forms a
+#: core only at spacings <= 1 mm, issue #16); this run is head-on, at 4 mm, and stops at 24 us.
+IMPACT_LARGEST = (0.25, 0.285)
+IMPACT_FRAGMENTS = (34, 46)
+IMPACT_LARGEST_SPEED = (5.1, 5.8)
+
+
 def test_basalt_impact_damage_from_the_impact_site(tmp_path):
-    """Head-on low-resolution Nakamura & Fujiwara impact: finite, energy closes, damage from the impact site.
+    """Head-on low-resolution Nakamura & Fujiwara impact: the experiment's masses, energy closes, damage from the impact site.
 
     At this resolution (7 particles per target radius) the damage front driven by the hoop tension
     behind the compressive wave stops short of the antipode, and no separate spall layer forms there
-    (docs/validation.md); the test checks what the coarse run does show.
+    (docs/validation.md); the test checks what the coarse run does show, and holds its fragments to
+    regression bands (above).
     """
     sc = example(
         "basalt_impact",
@@ -146,14 +162,20 @@ def test_basalt_impact_damage_from_the_impact_site(tmp_path):
     assert result.status == "succeeded", result.error
     assert result.accuracy["energy_error"] < 1e-3
     assert result.accuracy["momentum_drift"] < 1e-10
-    s = rd.snapshot(rd.n_snapshots - 1, ["position", "damage", "material_id"])
+    s = rd.snapshot(rd.n_snapshots - 1, ["position", "damage", "material_id", "mass"])
     target = s["material_id"] == 0  # materials are numbered in sorted name order: basalt, nylon
+    # the lattice's masses: -1.8 % (1,736 particles) and +12 % (56 particles) of the experiment's
+    assert abs(s["mass"][target].sum() / TARGET_MASS - 1.0) < 0.025
+    assert abs(s["mass"][~target].sum() / PROJECTILE_MASS - 1.0) < 0.15
     z = s["position"][target, 2]
     d = s["damage"][target]
     top, bottom, middle = d[z > 0.018].mean(), d[z < -0.018].mean(), d[np.abs(z) < 0.008].mean()
     assert top > 0.9 and top >= middle > bottom, (top, bottom, middle)
     fr = rd.fragments(rd.n_snapshots - 1)
-    assert 0.0 < fr["largest_fraction"] <= 1.0
+    assert IMPACT_LARGEST[0] < fr["largest_fraction"] < IMPACT_LARGEST[1], fr["largest_fraction"]
+    assert IMPACT_FRAGMENTS[0] <= fr["count"] <= IMPACT_FRAGMENTS[1], fr["count"]
+    speed = float(np.linalg.norm(fr["velocities"][0]))
+    assert IMPACT_LARGEST_SPEED[0] < speed < IMPACT_LARGEST_SPEED[1], speed
     series = rd.series()["damaged_fraction"]
     assert series[0] == 0.0 and series[-1] > 0.0 and np.all(np.diff(series) >= -1e-12)  # damage never heals
 
