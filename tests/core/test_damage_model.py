@@ -103,8 +103,7 @@ def test_growth_laws_match_schema():
     names = typing.get_args(GradyKipp.model_fields["growth_law"].annotation)
     assert sorted(dm.GROWTH_LAW) == sorted(names)
     assert sorted(dm.GROWTH_LAW.values()) == [0, 1, 2]
-    with pytest.raises(ValueError):
-        dm.damage_rate(1, 2, 1.0, 1.0, 3)
+    assert np.isnan(dm.damage_rate(1, 2, 1.0, 1.0, 3))  # no raise: a non-finite damage the guard names
 
 
 def test_crack_speed_and_cap():

@@ -1,8 +1,9 @@
 """An exception raised inside the compiled step reaches the user in words: what, which particle and quantity, when.
 
-The failing case is deliberate: the material's damage growth law is replaced by an id that
-``damage_rate`` does not know, so the helper raises ValueError inside the parallel particle loop (as the
-3-D principal stress raised ZeroDivisionError in issue #16), once a particle has an active flaw.
+The failures are deliberate: the material's reference density in the equation-of-state table is set to 0, so the
+Tillotson EOS (``error_model='python'``) raises ZeroDivisionError inside the parallel particle loop, as the 3-D
+principal stress did in issue #16. The runs have fewer than 4,000 particles, so they run on one thread: on a Numba
+worker thread the exception would be dropped (see ``sphcore.step_errors``).
 """
 
 from __future__ import annotations
@@ -13,10 +14,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import sphcore.runner as runner
 from sphcore.cli import app
 from sphcore.fracture import damage
 from sphcore.io import ResultReader
-from sphcore.runner import run_scenario
+from sphcore.runner import RunControl, run_scenario
 from sphcore.schema import Scenario
 
 RATE = 20.0  # 1/s: uniform expansion, the weakest flaw (1.6e-4) activates after about 8 us, step ~10
@@ -39,59 +41,111 @@ def expanding_block(**over) -> dict:
 
 
 @pytest.fixture
-def unknown_growth_law(monkeypatch):
-    monkeypatch.setitem(damage.GROWTH_LAW, "benz_asphaug", 7)
+def zero_reference_density(monkeypatch):
+    """Every run's EOS table gets rho0 = 0 (Tillotson's par[0]): the first EOS call divides by zero."""
+    materials = runner._materials
+
+    def faulty(sc, names):
+        out = materials(sc, names)
+        out["mat_eos"][:, 0] = 0.0
+        return out
+
+    monkeypatch.setattr(runner, "_materials", faulty)
 
 
 def _check(diag: dict, message: str):
-    assert diag["quantity"] == "damage_rate" and diag["phase"] == "particle_update", diag
-    assert diag["exception"] == "ValueError: unknown damage growth law"
-    assert len(diag["particles"]) == 1
-    assert diag["values"]["active_flaws"] > 0  # the named particle is one whose damage grows
+    assert diag["quantity"] == "pressure" and diag["phase"] == "particle_update", diag
+    assert diag["exception"] == "ZeroDivisionError: division by zero"
+    assert len(diag["particles"]) == 1 and 3 <= len(diag["neighbours"]) <= 30
+    assert diag["values"]["density"] > 2000.0
     assert "CPUDispatcher" not in message and "exception set" not in message
-    assert f"the damage growth rate of particle {diag['particles'][0]}" in message
-    assert f"in step {diag['step'] + 1} (from t = {diag['time']:.6g} s)" in message
+    assert message.startswith(f"A division by zero (ZeroDivisionError) in the pressure and sound speed (equation of "
+                              f"state) of particle {diag['particles'][0]}, in the per-particle update"), message
+    assert message.endswith(f"in step {diag['step'] + 1} (from t = {diag['time']:.6g} s)"), message
 
 
-def test_an_exception_in_the_step_names_particle_quantity_and_time(tmp_path, unknown_growth_law):
+def test_an_exception_in_a_later_step_names_particle_quantity_and_time(tmp_path, monkeypatch):
+    setup, sims = runner.setup, []
+    monkeypatch.setattr(runner, "setup", lambda sc: sims.append(setup(sc)) or sims[-1])
+
+    def fault(info):  # between chunks, once 8 steps are done: the next step's EOS divides by zero
+        if info["step"] >= 8:
+            sims[0].arrays["mat_eos"][:, 0] = 0.0
+
     out = tmp_path / "r.h5"
-    result = run_scenario(Scenario.model_validate(expanding_block()), out)
+    result = run_scenario(Scenario.model_validate(expanding_block()), out, control=RunControl(on_progress=fault))
     assert result.status == "failed"
     diag = result.diagnostic
     _check(diag, result.error)
     assert result.error == diag["message"]
-    assert diag["step"] >= 5 and diag["time"] > 0.0  # a later step, not the initial state
-    assert result.steps == diag["step"]
+    assert diag["step"] >= 8 and diag["time"] > 0.0 and result.steps == diag["step"]
     with ResultReader(out) as rd:
-        series = rd.series()["time"]
-        # the steps completed before the failing one are in the series; the file's diagnostic is the run's
-        assert len(series) == diag["step"] + 1 and series[-1] == diag["time"]
+        assert len(rd.series()["time"]) == diag["step"] + 1 and rd.series()["time"][-1] == diag["time"]
         assert rd.attrs["diagnostic"]["message"] == diag["message"]
-    # the named particle has the first active flaw in the cell-sorted order: its neighbours are listed
-    assert 3 <= len(diag["neighbours"]) <= 30
 
 
-def test_an_exception_at_the_initial_state(tmp_path, unknown_growth_law):
-    sc = expanding_block()
-    sc["bodies"][0]["initial_damage"] = 0.5  # every particle has active flaws at t = 0
-    result = run_scenario(Scenario.model_validate(sc), tmp_path / "r.h5")
+def test_steps_completed_in_the_chunk_before_the_exception_are_kept(tmp_path, monkeypatch):
+    """A chunk that raises after 3 of its steps: the run's steps, time and series include those 3."""
+    setup = runner.setup
+
+    class RaisesAfterThreeSteps:
+        def __init__(self, mod):
+            self._mod = mod
+
+        def __getattr__(self, name):
+            return getattr(self._mod, name)
+
+        def advance(self, max_steps, t, t_stop, *args):
+            if max_steps == 0:  # Simulation.compile
+                return self._mod.advance(max_steps, t, t_stop, *args)
+            self._mod.advance(min(max_steps, 3), t, t_stop, *args)
+            raise ZeroDivisionError("division by zero")
+
+    def faulty_setup(sc):
+        sim = setup(sc)
+        sim.mod = RaisesAfterThreeSteps(sim.mod)
+        return sim
+
+    monkeypatch.setattr(runner, "setup", faulty_setup)
+    out = tmp_path / "r.h5"
+    result = run_scenario(Scenario.model_validate(expanding_block()), out)
+    diag = result.diagnostic
+    assert result.status == "failed" and result.steps == 3 and diag["step"] == 3
+    assert diag["phase"] is None and diag["particles"] == []  # the probes do not raise: nothing to name
+    assert result.error.startswith("A division by zero (ZeroDivisionError) in the compiled step"), result.error
+    with ResultReader(out) as rd:
+        times = rd.series()["time"]
+        assert len(times) == 4 and times[-1] == diag["time"] == result.time > 0.0
+
+
+def test_an_exception_at_the_initial_state(tmp_path, zero_reference_density):
+    result = run_scenario(Scenario.model_validate(expanding_block()), tmp_path / "r.h5")
     assert result.status == "failed" and result.steps == 0
     _check(result.diagnostic, result.error)
     assert result.diagnostic["step"] == 0 and result.diagnostic["time"] == 0.0
 
 
-def test_the_command_line_prints_it_in_words(tmp_path, unknown_growth_law):
+def test_the_command_line_prints_it_in_words(tmp_path, zero_reference_density):
     path = tmp_path / "scene.json"
     path.write_text(json.dumps(expanding_block()))
     res = CliRunner().invoke(app, ["run", str(path), "--out", str(tmp_path / "r.h5"), "--quiet"])
     assert res.exit_code == 1
     text = " ".join(res.output.split())  # rich wraps long lines
-    assert "ValueError (unknown damage growth law) in the damage growth rate of particle" in text, res.output
+    assert "A division by zero (ZeroDivisionError) in the pressure and sound speed (equation of state) of particle" in text, res.output
     assert "CPUDispatcher" not in text and "Traceback" not in text
 
 
+def test_an_unknown_growth_law_is_a_damage_trip_not_an_exception(tmp_path, monkeypatch):
+    """damage_rate returns NaN rather than raising (a worker thread would drop the exception): the guard names it."""
+    monkeypatch.setitem(damage.GROWTH_LAW, "benz_asphaug", 7)
+    result = run_scenario(Scenario.model_validate(expanding_block()), tmp_path / "r.h5")
+    diag = result.diagnostic
+    assert result.status == "failed" and diag["quantity"] == "damage" and len(diag["particles"]) == 1, diag
+    assert diag["step"] >= 5 and "damage tripped at particle" in result.error
+
+
 def test_without_the_fault_the_block_runs(tmp_path):
-    """The same scene with the shipped law succeeds: the failure above is the fault's, not the scene's."""
+    """The same scene unchanged succeeds, with active flaws: the failures above are the faults'."""
     result = run_scenario(Scenario.model_validate(expanding_block()), tmp_path / "r.h5")
     assert result.status == "succeeded", result.error
     with ResultReader(tmp_path / "r.h5") as rd:

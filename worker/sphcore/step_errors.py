@@ -17,8 +17,11 @@ finds the rest by probing the plan's phases at the state the step stopped in:
 3. the pass over pairs (``first_pass``, ``correction_pass``, ``pair_pass``) is probed as a whole: it sums
    over neighbours, so it names the phase but no particle.
 
-The probes recompute derived arrays (p, cs, tau, rates) and apply the idempotent stage corrections; the
-run has stopped, and no snapshot is written after it.
+The probes run on one thread: on more, Numba drops an exception raised on a worker thread of a parallel loop
+(the call returns normally, that thread's remaining particles unprocessed; measured with Numba 0.68 under the omp
+and workqueue layers), so a run on several threads reports only exceptions of the main thread's share, and the
+kernels in the step avoid raising (fracture/damage.py). The probes recompute derived arrays (p, cs, tau, rates)
+and apply the idempotent stage corrections; the run has stopped, and no snapshot is written after it.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 from .codegen import MATERIAL_ARRAYS, P, _state_arrays
@@ -231,8 +235,13 @@ def step_error_diagnostic(sim, err: StepError) -> dict:
     """The run's diagnostic for ``err``: what (the exception in words), where (phase, quantity, particle in the
     input numbering, its neighbours and state) and when (the step it stopped in and the time it started from)."""
     cause = err.cause
-    phase, bad = _probe_phases(sim)
-    quantity = _probe_particle_update(sim, bad) if phase == "particle_update" and bad >= 0 else None
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # on more threads an exception raised on a worker thread is dropped: probe on one
+    try:
+        phase, bad = _probe_phases(sim)
+        quantity = _probe_particle_update(sim, bad) if phase == "particle_update" and bad >= 0 else None
+    finally:
+        numba.set_num_threads(threads)
     step = sim.step + 1
     info: dict[str, Any] = {
         "quantity": quantity or phase or "compiled_step",

@@ -8,6 +8,10 @@ Per particle i and step (B&A95; miluphcuda ``src/internal_forces.cu``, ``src/dam
 4. d = D^(1/dim) grows at ``damage_rate`` (three variants, below) with c_g = ``crack_speed``;
 5. d is capped at (n_active_max / n_flaws)^(1/dim), so D <= n_active_max / n_flaws.
 
+The kernels never raise (``error_model="numpy"``, no ``raise``): inside a parallel loop on more than one thread,
+Numba drops an exception raised on a worker thread and returns normally, leaving the rest of that thread's
+particles unprocessed. A failure is a non-finite value instead, which the step's guard reports by particle.
+
 Growth laws for dd/dt, R_s = kernel support radius in all three reference codes:
   0 ``benz_asphaug``: n_active c_g / R_s            (B&A95 "modified" law; miluphcuda)
   1 ``fraction``:     (n_active / n_flaws) c_g / R_s (Spheral GradyKippScalarDamage)
@@ -26,26 +30,26 @@ GROWTH_LAW = {"benz_asphaug": 0, "fraction": 1, "cube_root": 2}
 BROKEN_STRAIN = 1.0e300
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def youngs_modulus(bulk_modulus: float, shear_modulus: float) -> float:
     """E = 9 K mu / (3 K + mu) (isotropic elasticity; miluphcuda ``config_parameter.cu``)."""
     return 9.0 * bulk_modulus * shear_modulus / (3.0 * bulk_modulus + shear_modulus)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def max_principal_stress_1d(sxx: float) -> float:
     """The only principal stress in 1-D."""
     return sxx
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def max_principal_stress_2d(sxx: float, sxy: float, syy: float, szz: float) -> float:
     """max(in-plane eigenvalue (sxx+syy)/2 + hypot((sxx-syy)/2, sxy), szz); szz = 0 for plane stress."""
     in_plane = 0.5 * (sxx + syy) + math.hypot(0.5 * (sxx - syy), sxy)
     return max(in_plane, szz)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def max_principal_stress_3d(sxx: float, sxy: float, sxz: float, syy: float, syz: float, szz: float) -> float:
     """Largest eigenvalue of the symmetric 3x3 stress, closed form (Smith 1961 trigonometric method).
 
@@ -135,7 +139,7 @@ def max_principal_stress_3d(sxx: float, sxy: float, sxz: float, syy: float, syz:
     return q + scale * (0.5 * (uu + ww) + math.hypot(0.5 * (uu - ww), uw))
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def local_strain(sigma_max: float, damage: float, youngs_modulus: float) -> float:
     """eps = sigma_max / ((1-D) E) (B&A95; miluphcuda doc); 0 in compression, BROKEN_STRAIN at D >= 1."""
     if sigma_max <= 0.0:
@@ -145,7 +149,7 @@ def local_strain(sigma_max: float, damage: float, youngs_modulus: float) -> floa
     return sigma_max / ((1.0 - damage) * youngs_modulus)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def count_active(thresholds_row, n_flaws: int, strain: float) -> int:
     """Number of thresholds eps_j < strain among the first n_flaws (sorted) entries: binary search."""
     lo = 0
@@ -159,7 +163,7 @@ def count_active(thresholds_row, n_flaws: int, strain: float) -> int:
     return lo
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def damage_rate(n_active: int, n_flaws: int, crack_speed: float, support_radius: float, law: int) -> float:
     """d(D^(1/dim))/dt for ``law`` in GROWTH_LAW (module docstring); 0 without active flaws."""
     if n_active <= 0:
@@ -171,10 +175,10 @@ def damage_rate(n_active: int, n_flaws: int, crack_speed: float, support_radius:
         return (n_active / n_flaws) * growth
     if law == 2:
         return n_active ** (1.0 / 3.0) * growth
-    raise ValueError("unknown damage growth law")
+    return math.nan  # unknown law (the schema admits none): a non-finite damage that guard() names
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def damage_cap(n_active_max: int, n_flaws: int, dim: int) -> float:
     """Cap on D^(1/dim): (n_active_max / n_flaws)^(1/dim) (miluphcuda ``damage.cu``); 0 without flaws."""
     if n_flaws <= 0:
@@ -182,13 +186,13 @@ def damage_cap(n_active_max: int, n_flaws: int, dim: int) -> float:
     return (min(n_active_max, n_flaws) / n_flaws) ** (1.0 / dim)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def crack_speed(K: float, mu: float, damage: float, rho: float, factor: float) -> float:
     """c_g = factor * sqrt((K + 4 mu (1-D)/3) / rho): a fraction of the damaged longitudinal speed."""
     return factor * math.sqrt((K + 4.0 * mu * (1.0 - damage) / 3.0) / rho)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def damaged_pressure(p: float, damage: float) -> float:
     """P_hat = (1-D) p for p < 0 (damaged material takes no tension), p otherwise (B&A95)."""
     if p < 0.0:
