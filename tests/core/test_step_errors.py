@@ -61,7 +61,8 @@ def _check(diag: dict, message: str):
     assert "CPUDispatcher" not in message and "exception set" not in message
     assert message.startswith(f"A division by zero (ZeroDivisionError) in the pressure and sound speed (equation of "
                               f"state) of particle {diag['particles'][0]}, in the per-particle update"), message
-    assert message.endswith(f"in step {diag['step'] + 1} (from t = {diag['time']:.6g} s)"), message
+    assert diag["step"] == diag["steps_completed"] + 1  # the step that raised
+    assert message.endswith(f"in step {diag['step']} (from t = {diag['time']:.6g} s)"), message
 
 
 def test_an_exception_in_a_later_step_names_particle_quantity_and_time(tmp_path, monkeypatch):
@@ -78,9 +79,9 @@ def test_an_exception_in_a_later_step_names_particle_quantity_and_time(tmp_path,
     diag = result.diagnostic
     _check(diag, result.error)
     assert result.error == diag["message"]
-    assert diag["step"] >= 8 and diag["time"] > 0.0 and result.steps == diag["step"]
+    assert diag["steps_completed"] >= 8 and diag["time"] > 0.0 and result.steps == diag["steps_completed"]
     with ResultReader(out) as rd:
-        assert len(rd.series()["time"]) == diag["step"] + 1 and rd.series()["time"][-1] == diag["time"]
+        assert len(rd.series()["time"]) == diag["step"] and rd.series()["time"][-1] == diag["time"]
         assert rd.attrs["diagnostic"]["message"] == diag["message"]
 
 
@@ -110,7 +111,7 @@ def test_steps_completed_in_the_chunk_before_the_exception_are_kept(tmp_path, mo
     out = tmp_path / "r.h5"
     result = run_scenario(Scenario.model_validate(expanding_block()), out)
     diag = result.diagnostic
-    assert result.status == "failed" and result.steps == 3 and diag["step"] == 3
+    assert result.status == "failed" and result.steps == 3 and diag["steps_completed"] == 3 and diag["step"] == 4
     assert diag["phase"] is None and diag["particles"] == []  # the probes do not raise: nothing to name
     assert result.error.startswith("A division by zero (ZeroDivisionError) in the compiled step"), result.error
     with ResultReader(out) as rd:
@@ -122,7 +123,7 @@ def test_an_exception_at_the_initial_state(tmp_path, zero_reference_density):
     result = run_scenario(Scenario.model_validate(expanding_block()), tmp_path / "r.h5")
     assert result.status == "failed" and result.steps == 0
     _check(result.diagnostic, result.error)
-    assert result.diagnostic["step"] == 0 and result.diagnostic["time"] == 0.0
+    assert result.diagnostic["step"] == 1 and result.diagnostic["time"] == 0.0
 
 
 def test_the_command_line_prints_it_in_words(tmp_path, zero_reference_density):

@@ -233,7 +233,7 @@ def _particle_values(sim, i: int) -> dict[str, Any]:
 
 def step_error_diagnostic(sim, err: StepError) -> dict:
     """The run's diagnostic for ``err``: what (the exception in words), where (phase, quantity, particle in the
-    input numbering, its neighbours and state) and when (the step it stopped in and the time it started from)."""
+    input numbering, its neighbours and state) and when (the step that raised and the time it started from)."""
     cause = err.cause
     threads = numba.get_num_threads()
     numba.set_num_threads(1)  # on more threads an exception raised on a worker thread is dropped: probe on one
@@ -247,8 +247,9 @@ def step_error_diagnostic(sim, err: StepError) -> dict:
         "quantity": quantity or phase or "compiled_step",
         "phase": phase,
         "exception": f"{type(cause).__name__}: {cause}",
-        "time": sim.t,
-        "step": sim.step,
+        "time": sim.t,  # the start of the step that raised
+        "step": step,  # the step that raised, counted from 1 (a guard names the step after which it tripped)
+        "steps_completed": sim.step,
         "particles": [],
     }
     what = describe(cause)
