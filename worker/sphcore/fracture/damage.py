@@ -8,6 +8,10 @@ Per particle i and step (B&A95; miluphcuda ``src/internal_forces.cu``, ``src/dam
 4. d = D^(1/dim) grows at ``damage_rate`` (three variants, below) with c_g = ``crack_speed``;
 5. d is capped at (n_active_max / n_flaws)^(1/dim), so D <= n_active_max / n_flaws.
 
+The kernels never raise (``error_model="numpy"``, no ``raise``): inside a parallel loop on more than one thread,
+Numba drops an exception raised on a worker thread and returns normally, leaving the rest of that thread's
+particles unprocessed. A failure is a non-finite value instead, which the step's guard reports by particle.
+
 Growth laws for dd/dt, R_s = kernel support radius in all three reference codes:
   0 ``benz_asphaug``: n_active c_g / R_s            (B&A95 "modified" law; miluphcuda)
   1 ``fraction``:     (n_active / n_flaws) c_g / R_s (Spheral GradyKippScalarDamage)
@@ -26,63 +30,79 @@ GROWTH_LAW = {"benz_asphaug": 0, "fraction": 1, "cube_root": 2}
 BROKEN_STRAIN = 1.0e300
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def youngs_modulus(bulk_modulus: float, shear_modulus: float) -> float:
     """E = 9 K mu / (3 K + mu) (isotropic elasticity; miluphcuda ``config_parameter.cu``)."""
     return 9.0 * bulk_modulus * shear_modulus / (3.0 * bulk_modulus + shear_modulus)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def max_principal_stress_1d(sxx: float) -> float:
     """The only principal stress in 1-D."""
     return sxx
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def max_principal_stress_2d(sxx: float, sxy: float, syy: float, szz: float) -> float:
     """max(in-plane eigenvalue (sxx+syy)/2 + hypot((sxx-syy)/2, sxy), szz); szz = 0 for plane stress."""
     in_plane = 0.5 * (sxx + syy) + math.hypot(0.5 * (sxx - syy), sxy)
     return max(in_plane, szz)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def max_principal_stress_3d(sxx: float, sxy: float, sxz: float, syy: float, syz: float, szz: float) -> float:
     """Largest eigenvalue of the symmetric 3x3 stress, closed form (Smith 1961 trigonometric method).
 
-    With q = tr/3, p = sqrt(|A - qI|_F^2 / 6), r = det((A - qI)/p)/2 = cos(3 phi), the eigenvalues
-    are q + 2p cos(phi + 2 pi l/3), l = 0, 1, 2. The largest one, q + 2p cos(phi), is accurate for
-    r >= 0. For r < 0 it loses half the digits as the two largest eigenvalues merge (r -> -1), so
-    there the smallest one (accurate, well separated by >= sqrt(3) p) is deflated: its eigenvector
-    v is a cross product of rows of A - lambda_3 I, and the answer is the larger eigenvalue of A
-    restricted to the plane normal to v (a 2x2 problem solved with hypot, no cancellation).
+    With q = tr/3, B = A - qI, p = sqrt(|B|_F^2 / 6) and Bn = B/p, r = det(Bn)/2 = cos(3 phi), the
+    eigenvalues are q + 2p cos(phi + 2 pi l/3), l = 0, 1, 2. The largest one, q + 2p cos(phi), is
+    accurate for r >= 0. For r < 0 it loses half the digits as the two largest eigenvalues merge
+    (r -> -1), so there the smallest eigenvalue of Bn, mu_3 = 2 cos(phi + 2 pi/3) (accurate, at least
+    sqrt(3) below the others), is deflated: its eigenvector v is the longest cross product of two rows
+    of Bn - mu_3 I, and the answer is q + p times the larger eigenvalue of Bn restricted to the plane
+    normal to v (a 2x2 problem solved with hypot, no cancellation).
+
+    The result is homogeneous of degree 1 in the stress, and so is every step: B is first scaled by the
+    power of two 2^-e that brings its largest entry into [0.5, 1) (exact, no rounding), and the
+    deflation works on Bn, whose entries are O(1) and whose longest row cross product has norm >= sqrt(3).
+    Nothing underflows or overflows for any finite stress: unscaled, the cross products' squared norms
+    go as |sigma|^4 and reach zero below |sigma| ~ 1e-81 Pa, values the stress takes at the leading
+    edge of a wave's numerical precursor (docs/physics.md, section 9).
     """
-    off = sxy * sxy + sxz * sxz + syz * syz
-    if off == 0.0:
+    if sxy == 0.0 and sxz == 0.0 and syz == 0.0:
         return max(sxx, max(syy, szz))
     q = (sxx + syy + szz) / 3.0
     a = sxx - q
     b = syy - q
     c = szz - q
-    p = math.sqrt((a * a + b * b + c * c + 2.0 * off) / 6.0)
+    big = max(max(abs(a), abs(b)), max(abs(c), max(abs(sxy), max(abs(sxz), abs(syz)))))
+    e = math.frexp(big)[1]  # big = f 2^e, f in [0.5, 1): scaling by 2^-e is exact
+    a = math.ldexp(a, -e)
+    b = math.ldexp(b, -e)
+    c = math.ldexp(c, -e)
+    bxy = math.ldexp(sxy, -e)
+    bxz = math.ldexp(sxz, -e)
+    byz = math.ldexp(syz, -e)
+    p = math.sqrt((a * a + b * b + c * c + 2.0 * (bxy * bxy + bxz * bxz + byz * byz)) / 6.0)  # >= 0.5/sqrt(6)
+    scale = math.ldexp(p, e)  # p of the unscaled B
     a /= p
     b /= p
     c /= p
-    bxy = sxy / p
-    bxz = sxz / p
-    byz = syz / p
+    bxy /= p
+    bxz /= p
+    byz /= p
     r = 0.5 * (a * (b * c - byz * byz) - bxy * (bxy * c - byz * bxz) + bxz * (bxy * byz - b * bxz))
     r = min(1.0, max(-1.0, r))
     phi = math.acos(r) / 3.0
     if r >= 0.0:
-        return q + 2.0 * p * math.cos(phi)
-    smallest = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
-    # eigenvector of the smallest eigenvalue: the longest cross product of two rows of A - smallest I
-    m00 = sxx - smallest
-    m11 = syy - smallest
-    m22 = szz - smallest
-    c01x, c01y, c01z = sxy * syz - sxz * m11, sxz * sxy - m00 * syz, m00 * m11 - sxy * sxy
-    c02x, c02y, c02z = sxy * m22 - sxz * syz, sxz * sxz - m00 * m22, m00 * syz - sxy * sxz
-    c12x, c12y, c12z = m11 * m22 - syz * syz, syz * sxz - sxy * m22, sxy * syz - m11 * sxz
+        return q + 2.0 * scale * math.cos(phi)
+    smallest = 2.0 * math.cos(phi + 2.0 * math.pi / 3.0)  # of Bn, in [-2, -sqrt(3)]
+    # eigenvector of the smallest eigenvalue: the longest cross product of two rows of Bn - smallest I
+    m00 = a - smallest
+    m11 = b - smallest
+    m22 = c - smallest
+    c01x, c01y, c01z = bxy * byz - bxz * m11, bxz * bxy - m00 * byz, m00 * m11 - bxy * bxy
+    c02x, c02y, c02z = bxy * m22 - bxz * byz, bxz * bxz - m00 * m22, m00 * byz - bxy * bxz
+    c12x, c12y, c12z = m11 * m22 - byz * byz, byz * bxz - bxy * m22, bxy * byz - m11 * bxz
     n01 = c01x * c01x + c01y * c01y + c01z * c01z
     n02 = c02x * c02x + c02y * c02y + c02z * c02z
     n12 = c12x * c12x + c12y * c12y + c12z * c12z
@@ -107,19 +127,19 @@ def max_principal_stress_3d(sxx: float, sxy: float, sxz: float, syy: float, syz:
     uy /= norm
     uz /= norm
     wx, wy, wz = vy * uz - vz * uy, vz * ux - vx * uz, vx * uy - vy * ux
-    aux = sxx * ux + sxy * uy + sxz * uz
-    auy = sxy * ux + syy * uy + syz * uz
-    auz = sxz * ux + syz * uy + szz * uz
-    awx = sxx * wx + sxy * wy + sxz * wz
-    awy = sxy * wx + syy * wy + syz * wz
-    awz = sxz * wx + syz * wy + szz * wz
+    aux = a * ux + bxy * uy + bxz * uz
+    auy = bxy * ux + b * uy + byz * uz
+    auz = bxz * ux + byz * uy + c * uz
+    awx = a * wx + bxy * wy + bxz * wz
+    awy = bxy * wx + b * wy + byz * wz
+    awz = bxz * wx + byz * wy + c * wz
     uu = ux * aux + uy * auy + uz * auz
     uw = wx * aux + wy * auy + wz * auz
     ww = wx * awx + wy * awy + wz * awz
-    return 0.5 * (uu + ww) + math.hypot(0.5 * (uu - ww), uw)
+    return q + scale * (0.5 * (uu + ww) + math.hypot(0.5 * (uu - ww), uw))
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def local_strain(sigma_max: float, damage: float, youngs_modulus: float) -> float:
     """eps = sigma_max / ((1-D) E) (B&A95; miluphcuda doc); 0 in compression, BROKEN_STRAIN at D >= 1."""
     if sigma_max <= 0.0:
@@ -129,7 +149,7 @@ def local_strain(sigma_max: float, damage: float, youngs_modulus: float) -> floa
     return sigma_max / ((1.0 - damage) * youngs_modulus)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def count_active(thresholds_row, n_flaws: int, strain: float) -> int:
     """Number of thresholds eps_j < strain among the first n_flaws (sorted) entries: binary search."""
     lo = 0
@@ -143,7 +163,7 @@ def count_active(thresholds_row, n_flaws: int, strain: float) -> int:
     return lo
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def damage_rate(n_active: int, n_flaws: int, crack_speed: float, support_radius: float, law: int) -> float:
     """d(D^(1/dim))/dt for ``law`` in GROWTH_LAW (module docstring); 0 without active flaws."""
     if n_active <= 0:
@@ -155,10 +175,10 @@ def damage_rate(n_active: int, n_flaws: int, crack_speed: float, support_radius:
         return (n_active / n_flaws) * growth
     if law == 2:
         return n_active ** (1.0 / 3.0) * growth
-    raise ValueError("unknown damage growth law")
+    return math.nan  # unknown law (the schema admits none): a non-finite damage that guard() names
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def damage_cap(n_active_max: int, n_flaws: int, dim: int) -> float:
     """Cap on D^(1/dim): (n_active_max / n_flaws)^(1/dim) (miluphcuda ``damage.cu``); 0 without flaws."""
     if n_flaws <= 0:
@@ -166,13 +186,13 @@ def damage_cap(n_active_max: int, n_flaws: int, dim: int) -> float:
     return (min(n_active_max, n_flaws) / n_flaws) ** (1.0 / dim)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def crack_speed(K: float, mu: float, damage: float, rho: float, factor: float) -> float:
     """c_g = factor * sqrt((K + 4 mu (1-D)/3) / rho): a fraction of the damaged longitudinal speed."""
     return factor * math.sqrt((K + 4.0 * mu * (1.0 - damage) / 3.0) / rho)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def damaged_pressure(p: float, damage: float) -> float:
     """P_hat = (1-D) p for p < 0 (damaged material takes no tension), p otherwise (B&A95)."""
     if p < 0.0:
