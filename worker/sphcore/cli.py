@@ -8,17 +8,24 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from .cli_client import register as _register_client
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="sphlab: SPH for brittle solids, impacts and fracture")
-console = Console(stderr=True)
+console = Console(stderr=True, soft_wrap=True)
+
+
+def say(where, message: str) -> None:
+    """One error line on stderr: the field (or file, or option) in red, the message as plain text."""
+    console.print(f"[red]{escape(str(where))}[/red]: {escape(message)}")
 
 
 def load_scenario(path: Path):
@@ -31,13 +38,13 @@ def load_scenario(path: Path):
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, json.JSONDecodeError) as exc:
-        console.print(f"[red]{path}: {exc}[/red]")
+        say(path, str(exc))
         raise typer.Exit(2)
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
         for err in scenario_errors(exc, data):
-            console.print(f"[red]{err['path'] or '(scenario)'}[/red]: {bare_message(err['msg'])}")
+            say(err['path'] or '(scenario)', bare_message(err['msg']))
         raise typer.Exit(2)
 
 
@@ -45,27 +52,73 @@ def geometry_rejected(exc) -> None:
     """Exit 2 with a ``GeometryError`` (overlapping bodies, an empty deposit) named like a schema error."""
     from .schema.errors import bare_message
 
-    console.print(f"[red]{'.'.join(str(p) for p in exc.loc)}[/red]: {bare_message(str(exc))}")
+    say(f"{'.'.join(str(p) for p in exc.loc)}", f"{bare_message(str(exc))}")
     raise typer.Exit(2)
 
 
+def check_size(sc, no_limits: bool) -> dict:
+    """The scene's estimate from its geometry (no particle is built); exit 2 naming the field when it exceeds
+    the service's limits or the memory available (``--no-limits`` lifts the service's limits, not memory)."""
+    from .cost import available_memory_bytes, limit_violations, scene_estimate
+
+    try:
+        est = scene_estimate(sc)
+    except (ValueError, OverflowError, ZeroDivisionError) as exc:
+        say("(scenario)", f"cannot estimate this scenario: {exc}")
+        raise typer.Exit(2)
+    limits = {k: math.inf for k in ("max_particles", "max_steps", "max_sim_time", "max_output_bytes", "max_wall_seconds")} \
+        if no_limits else None
+    bad = limit_violations(sc, est, limits, available_memory_bytes())
+    for path, msg in bad:
+        say(path, msg)
+    if bad:
+        if not no_limits:
+            console.print("(the service's limits; --no-limits lifts them for a local run)")
+        raise typer.Exit(2)
+    return est
+
+
+NO_LIMITS = typer.Option(False, "--no-limits", help="do not apply the service's submission limits (memory is still checked)")
+
+
 @app.command()
-def validate(scenario: Path = typer.Argument(..., help="scenario JSON file")):
+def validate(scenario: Path = typer.Argument(..., help="scenario JSON file"), no_limits: bool = NO_LIMITS):
     """Validate a scenario; print its physics plan and cost estimate."""
     from .particles import GeometryError, build_particles
-    from .schema import estimate_cost, resolve_plan
+    from .schema import resolve_plan
 
     sc = load_scenario(scenario)
+    est = check_size(sc, no_limits)
     try:
-        ps = build_particles(sc)
+        build_particles(sc)  # the geometry (overlaps, empty bodies, deposits), affordable by now
     except GeometryError as exc:
         geometry_rejected(exc)
     plan = resolve_plan(sc)
-    est = estimate_cost(sc)
     print(f"{scenario}: valid")
     print("effects: " + "; ".join(plan.effects()))
-    print(f"particles: {ps.n}, steps ~ {est['steps']}, dt ~ {est['dt_estimate']:.3g} s, "
-          f"estimated wall ~ {est['wall_seconds']:.3g} s, output ~ {est['output_bytes'] / 1e6:.3g} MB")
+    print(f"particles: {est['particles']:,}, memory ~ {est['memory']['peak_bytes'] / 2**20:.0f} MiB")
+    print(format_estimate(est))
+
+
+def format_estimate(est: dict) -> str:
+    lo, hi = est.get("wall_seconds_range", (est["wall_seconds"], est["wall_seconds"]))
+    steps = est.get("steps_range", (est["steps"], est["steps"]))
+    st = f"{steps[0]:,}" if steps[0] == steps[1] else f"{steps[0]:,}-{steps[1]:,}"
+    out = (f"steps ~ {st} (dt ~ {est['dt_estimate']:.3g} s, set by {est.get('dt_criterion', 'courant')}), "
+           f"wall ~ {_seconds(lo)} - {_seconds(hi)}")
+    if est.get("compile_seconds"):
+        out += f" (of which compiling {_seconds(est['compile_seconds'])})"
+    if est.get("threads"):
+        out += f" on {est['threads']} thread{'s' if est['threads'] > 1 else ''}"
+    return out + f", output ~ {est['output_bytes'] / 1e6:.3g} MB"
+
+
+def _seconds(s: float) -> str:
+    if s < 60:
+        return f"{s:.2g} s"
+    if s < 3600:
+        return f"{int(s // 60)} min {int(s % 60):02d} s"
+    return f"{s / 3600:.3g} h"
 
 
 @app.command()
@@ -74,6 +127,8 @@ def run(
     out: Path = typer.Option(..., "--out", "-o", help="result HDF5 file"),
     resume: Path | None = typer.Option(None, help="resume from the last snapshot of this earlier result"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing --out file"),
+    no_limits: bool = NO_LIMITS,
 ):
     """Run a scenario and write its HDF5 result (with an XDMF sidecar for ParaView)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -82,7 +137,26 @@ def run(
     from .runner import RunControl, run_scenario
 
     sc = load_scenario(scenario)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    if resume is not None and not resume.is_file():
+        say("--resume", f"{resume} is not a file")
+        raise typer.Exit(2)
+    if resume is not None and out.exists() and out.resolve() == resume.resolve():
+        say("--out", f"{out} is the --resume file; write the resumed run to another file")
+        raise typer.Exit(2)
+    if out.is_dir():
+        say("--out", f"{out} is a directory; give a file name")
+        raise typer.Exit(2)
+    if out.exists() and not overwrite:
+        say("--out", f"{out} exists; choose another file or pass --overwrite to replace it")
+        raise typer.Exit(2)
+    check_size(sc, no_limits)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if out.exists():
+            out.unlink()
+    except OSError as exc:
+        say("--out", f"cannot write {out}: {exc.strerror or exc}")
+        raise typer.Exit(2)
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -101,6 +175,10 @@ def run(
         except GeometryError as exc:
             bar.stop()
             geometry_rejected(exc)
+        except (OSError, ValueError, KeyError, MemoryError) as exc:  # unreadable resume file, full disk, ...
+            bar.stop()
+            say("run failed", f"{type(exc).__name__}: {exc}")
+            raise typer.Exit(1)
     c, a = result.cost, result.accuracy
     print(f"{result.status}: {result.n_particles} particles, {result.steps} steps, t = {result.time:.6g} s, {result.snapshots} snapshots -> {out}")
     print(f"cost: wall {c['wall_seconds']:.2f} s (compile {c['compile_seconds']:.2f}, setup {c['setup_seconds']:.2f}, "
@@ -111,22 +189,100 @@ def run(
     if a.get("reference_error"):
         print("reference: " + json.dumps(a["reference_error"]))
     if result.status != "succeeded":
-        console.print(f"[red]{result.error}[/red]")
+        console.print(f"[red]{escape(str(result.error))}[/red]")
         if result.diagnostic:
-            console.print(json.dumps(result.diagnostic, indent=1))
+            console.print(escape(json.dumps(result.diagnostic, indent=1)))
         raise typer.Exit(1)
 
 
+def open_result(result: Path):
+    """Exit 2 with a sentence when ``result`` is not a readable sphlab HDF5 file."""
+    if not result.is_file():
+        say(result, "no such file")
+        raise typer.Exit(2)
+
+
 @app.command()
-def info(result: Path = typer.Argument(..., help="result HDF5 file")):
-    """Summarise a result file: particles, snapshots, energies, fragments, status."""
+def info(
+    result: Path = typer.Argument(..., help="result HDF5 file"),
+    as_json: bool = typer.Option(False, "--json", help="the whole summary as JSON (for scripts)"),
+):
+    """Summarise a result file: particles, snapshots, status, cost, accuracy, energies, fragments."""
     from .io import summary
 
-    s = summary(result)
-    t = Table(title=str(result), show_header=False)
-    for k, v in s.items():
-        t.add_row(str(k), json.dumps(v, default=str) if not isinstance(v, str) else v)
-    Console().print(t)
+    open_result(result)
+    try:
+        from .io import ResultReader
+
+        s = summary(result)
+        with ResultReader(result) as r:
+            s["scenario_name"] = r.scenario.get("name", "")
+    except Exception as exc:  # not HDF5, not a sphlab result, truncated
+        say(result, f"not a readable sphlab result ({type(exc).__name__}: {exc})")
+        raise typer.Exit(2)
+    if as_json:
+        print(json.dumps(s, indent=1, default=_jsonable))
+        return
+    print(format_summary(s))
+
+
+def _jsonable(v):
+    try:
+        import numpy as np
+
+        if isinstance(v, np.generic):
+            return v.item()
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+    except ImportError:  # pragma: no cover
+        pass
+    return str(v)
+
+
+def format_summary(s: dict) -> str:
+    """The readable ``sphlab info`` text of an ``io.summary`` dict."""
+    attrs = s.get("attrs", {})
+    lines = [f"{s['path']}"]
+    name = s.get("scenario_name", "")
+    status = s.get("status") or attrs.get("status") or "unknown"
+    lines.append(f"  scenario   {name or '?'} ({s['dim']}D), status {status}")
+    if attrs.get("error"):
+        lines.append(f"  error      {attrs['error']}")
+    times = s.get("times") or []
+    span = f", t = {times[0]:.4g} .. {times[-1]:.4g} s" if times else ""
+    steps = s.get("steps") or []
+    lines.append(f"  particles  {s['n_particles']:,}, {s['n_snapshots']} snapshots{span}"
+                 + (f", {steps[-1]:,} steps" if steps else "") + f", {s['precision']}")
+    fields = s.get("fields") or {}
+    lines.append("  fields     " + ", ".join(fields))
+    cost = attrs.get("cost") or {}
+    if cost:
+        lines.append(f"  cost       wall {cost.get('wall_seconds', 0):.3g} s (compile {cost.get('compile_seconds', 0):.3g}, "
+                     f"stepping {cost.get('stepping_seconds', 0):.3g}, output {cost.get('output_seconds', 0):.3g}) on "
+                     f"{cost.get('threads', '?')} thread(s); peak memory {cost.get('peak_memory_bytes', 0) / 2**20:.0f} MiB")
+    acc = attrs.get("accuracy") or {}
+    if acc:
+        lines.append(f"  accuracy   energy error {acc.get('energy_error', float('nan')):.3g}, momentum drift "
+                     f"{acc.get('momentum_drift', float('nan')):.3g}, angular momentum drift "
+                     f"{acc.get('angular_momentum_drift', float('nan')):.3g}")
+        if acc.get("boundary_work") is not None:
+            lines.append(f"  boundaries work done {acc['boundary_work']:.4g} J, impulse "
+                         f"{', '.join(f'{x:.4g}' for x in acc.get('boundary_impulse', []))} N s")
+        ref = acc.get("reference_error")
+        if ref:
+            lines.append("  reference  " + ", ".join(f"{k} {v:.4g}" if isinstance(v, (int, float)) else f"{k} {v}"
+                                                     for k, v in ref.items()))
+    ser = s.get("series") or {}
+    if "total_energy" in ser:
+        e0, e1 = ser["total_energy"]["first"], ser["total_energy"]["last"]
+        lines.append(f"  energy     total {e0:.6g} -> {e1:.6g} J")
+    fr = s.get("fragments")
+    if fr:
+        lines.append(f"  fragments  {fr['count']} at snapshot {fr['snapshot']}, largest fraction {fr['largest_fraction']:.4g}")
+    diag = s.get("diagnostic")
+    if diag:
+        lines.append(f"  diagnostic {diag.get('message', diag) if isinstance(diag, dict) else diag}")
+    return "\n".join(lines)
 
 
 @app.command()
@@ -141,9 +297,22 @@ def fragments(
     from .fracture.fragments import find_fragments
     from .io import ResultReader
 
-    with ResultReader(result) as r:
-        s = r.snapshot(snapshot, ["position", "mass", "velocity", "damage", "smoothing_length"])
-        t = float(r.times()[snapshot])
+    open_result(result)
+    try:
+        with ResultReader(result) as r:
+            if not -r.n_snapshots <= snapshot < r.n_snapshots:
+                say("--snapshot", f"{snapshot} is not one of the file's {r.n_snapshots} snapshots")
+                raise typer.Exit(2)
+            if "damage" not in r.fields:
+                say(result, "not a fracture run (no damage field)")
+                raise typer.Exit(2)
+            s = r.snapshot(snapshot, ["position", "mass", "velocity", "damage", "smoothing_length"])
+            t = float(r.times()[snapshot])
+    except typer.Exit:
+        raise
+    except Exception as exc:
+        say(result, f"not a readable sphlab result ({type(exc).__name__}: {exc})")
+        raise typer.Exit(2)
     fr = find_fragments(s["position"], s["mass"], s["velocity"], s["damage"], linking_length * float(np.median(s["smoothing_length"])))
     m, n_ge = fr.cumulative_distribution()
     print(f"t = {t:.6g} s: {fr.count} fragments, largest fraction {fr.largest_fraction:.4f}")
@@ -158,3 +327,7 @@ _register_client(app)  # service client commands: submit, jobs, fetch, study
 
 def main():  # pragma: no cover
     sys.exit(app())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

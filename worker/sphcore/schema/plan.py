@@ -171,14 +171,14 @@ COST_PER_PARTICLE_STEP = {1: 2.0e-7, 2: 6.0e-7, 3: 1.6e-6}
 STEP_OVERHEAD_SECONDS = 1.0e-4
 
 
-def estimate_cost(sc: Scenario) -> dict:
+def estimate_cost(sc: Scenario, particles: int | None = None, threads: int | None = None) -> dict:
     """Particles, steps and wall time before running.
 
     dt from the solver's Courant criterion, C h / (c_L (1 + 1.2 alpha) + 2 |v|), with the artificial
     viscosity's share of the signal speed (Monaghan 1992), and the bodies' speeds standing in for the
     approach term; wall time from a cost per particle-step plus a fixed cost per step.
     """
-    n = estimate_particles(sc)
+    n = estimate_particles(sc) if particles is None else particles
     h = sc.resolution.h_over_dx * min((b.dx or sc.resolution.dx) for b in sc.bodies)
     c = 0.0
     av = sc.physics.artificial_viscosity
