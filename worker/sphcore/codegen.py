@@ -89,6 +89,29 @@ HISTORY = [
 ]
 H = {name: k for k, name in enumerate(HISTORY)}
 
+#: history columns of plans with boundaries (walls, kinematic sets), after HISTORY: the work the boundaries did
+#: on the particles and the impulse and angular impulse they gave them since t = 0 (runner's accounts)
+BOUNDARY_HISTORY = [
+    "boundary_work",
+    "boundary_impulse_0",
+    "boundary_impulse_1",
+    "boundary_impulse_2",
+    "boundary_angular_impulse_0",
+    "boundary_angular_impulse_1",
+    "boundary_angular_impulse_2",
+]
+H.update({name: len(HISTORY) + k for k, name in enumerate(BOUNDARY_HISTORY)})
+
+
+def has_boundaries(plan: Plan) -> bool:
+    """Walls or kinematic sets: work and impulses from outside the particle system."""
+    return plan.walls or plan.kinematic
+
+
+def history_columns(plan: Plan) -> list[str]:
+    """Columns of the plan's history table."""
+    return HISTORY + (BOUNDARY_HISTORY if has_boundaries(plan) else [])
+
 #: guard trip codes -> quantity names
 TRIPS = {
     1: "position",
@@ -172,7 +195,7 @@ def _state_arrays(plan: Plan) -> list[str]:
     if plan.fracture:
         a += ["dmg", "ddmgdt", "dmg0", "f_ddmgdt", "n_act", "flaws", "n_flaws"]
     if plan.kinematic:
-        a += ["kin", "kin_v", "kin_c", "kin_w"]
+        a += ["kin", "kin_v", "kin_c", "kin_w", "kacc"]
     return a
 
 
@@ -184,6 +207,8 @@ def argument_names(plan: Plan) -> list[str]:
     names = _state_arrays(plan) + MATERIAL_ARRAYS + ["prm", "hist"]
     if plan.walls:
         names += ["wall_p", "wall_n"]
+    if has_boundaries(plan):
+        names += ["bacc"]
     return names
 
 
@@ -223,8 +248,8 @@ def generate(plan: Plan) -> str:
     s("", f"D = {D}", f"SUPPORT = {kern.support!r}", f"SIGMA = {sigma!r}", "PAIR_FASTMATH = {" + ", ".join(repr(f) for f in sorted(PAIR_FASTMATH)) + "}", f"NCHUNK = {NCHUNK}", "")
     for name, k in P.items():
         s(f"P_{name.upper()} = {k}")
-    for name, k in H.items():
-        s(f"H_{name.upper()} = {k}")
+    for name in history_columns(plan):
+        s(f"H_{name.upper()} = {H[name]}")
     s("")
 
     state_args = ", ".join(state)
@@ -882,6 +907,9 @@ def generate(plan: Plan) -> str:
     s.dedent()
     s("")
 
+    if has_boundaries(plan):
+        _emit_boundary_sums(s, plan)
+
     # ---------------- the step loop ----------------------------------------------------------
     s("@njit(cache=True)")
     s(f"def advance(max_steps, t, t_stop, {', '.join(argument_names(plan))}):")
@@ -897,11 +925,33 @@ def generate(plan: Plan) -> str:
     s(f"dt = time_step({state_args}, {mat_args}, prm)")
     s("if dt < prm[P_DT_MIN] or not math.isfinite(dt):", "    code = 8", "    break")
     s("if t + dt > t_stop:", "    dt = t_stop - t", "elif t + 1.5 * dt > t_stop:", "    dt = 0.5 * (t_stop - t)")
+    # kinematic sets: the boundaries' power and force, integrated with the weights the integrator gives the
+    # velocity rates of each right-hand side (start of the step, then each substage)
+    weights = {"predictor_corrector": (0.5, (0.5,)), "rk2_midpoint": (0.0, (1.0,)), "leapfrog": (0.5, (0.0, 0.5))}
+    w_start, w_sub = weights[plan.integrator]
+    sub_index = iter(w_sub)
+
+    def boundary_rates(weight: float):
+        if plan.kinematic and weight:
+            s("brate = boundary_rates(x, v, m, kin, kacc)", "for k in range(7):", f"    bacc[k] += {weight!r} * dt * brate[k]")
+
+    boundary_rates(w_start)
+
     def substage(update: str, t_at: str, final: bool):
         """A state update, its corrections at t_at, the position check and the right-hand side there."""
         s(update, f"correct({t_at}, {final}, {state_args}, {mat_args}, prm{wall_args})")
         s("code, bad = positions_finite(x)", "if code != 0:", "    break")
         s(f"rhs({t_at}, {state_args}, {mat_args}, prm)")
+        boundary_rates(next(sub_index))
+
+    def last_correct():
+        """The correction that the step's state keeps; with boundaries, the change of kinetic energy, momentum and
+        angular momentum it makes (walls' impulses, prescribed velocities) enters the boundary accounts."""
+        if has_boundaries(plan):
+            s("before = momenta(x, v, m)")
+        s(f"correct(t, {plan.integrator != 'leapfrog'}, {state_args}, {mat_args}, prm{wall_args})")
+        if has_boundaries(plan):
+            s("after = momenta(x, v, m)", "for k in range(7):", "    bacc[k] += after[k] - before[k]")
 
     if plan.integrator == "leapfrog":
         # kick-drift-kick with the state variables (rho, e, S, h, D) drifted by their rates at the half step
@@ -909,7 +959,7 @@ def generate(plan: Plan) -> str:
         substage(f"leapfrog_drift({state_args}, dt)", "t + dt", True)
         s(f"leapfrog_kick({state_args}, dt)")
         s("t += dt")
-        s(f"correct(t, False, {state_args}, {mat_args}, prm{wall_args})")
+        last_correct()
     elif plan.integrator == "predictor_corrector":
         # Heun: y* = y0 + dt f(y0); y1 = y0 + dt/2 (f(y0) + f(y*))
         substage(f"save_start({state_args}, dt)", "t + dt", False)
@@ -920,8 +970,10 @@ def generate(plan: Plan) -> str:
         s(f"stage({state_args}, 0.0, dt)")
     if plan.integrator != "leapfrog":
         s("t += dt")
-        s(f"correct(t, True, {state_args}, {mat_args}, prm{wall_args})")
+        last_correct()
     s(f"record(hist[steps], t, dt, {state_args}, prm)")
+    if has_boundaries(plan):
+        s("for k in range(7):", "    hist[steps, H_BOUNDARY_WORK + k] = bacc[k]")
     s("steps += 1")
     s(f"code, bad = guard({state_args}, prm)")
     s("if code != 0:", "    break")
@@ -1181,12 +1233,55 @@ def _inverse_h(plan: Plan, kmax: int) -> list[str]:
     return lines
 
 
+def _emit_boundary_sums(s: _Src, plan: Plan) -> None:
+    """Sums of the boundary accounts over fixed chunks (the same for any thread count).
+
+    ``momenta``: kinetic energy, momentum and angular momentum of the state. ``boundary_rates`` (kinematic sets):
+    the power, force and torque the held particles exert on the others, -sum m v.a, -sum m a, -sum m x x a, with
+    a the acceleration the pair forces (and gravity) would give a held particle: with pair forces that cancel
+    in pairs, what the held set gives the free particles.
+    """
+    D = plan.dim
+    C = range(D)
+    xs = [f"x[i, {a}]" for a in C] + ["0.0"] * (3 - D)
+
+    def reduction(name: str, args: str, guard: str | None, vec: list[str], scalar: str, sign: str):
+        s("@njit(parallel=True, cache=True)", f"def {name}({args}):")
+        s.indent()
+        s("n = x.shape[0]", "part = np.zeros((NCHUNK, 7))", "for c in prange(NCHUNK):")
+        s.indent()
+        s("acc = np.zeros(7)", "for i in range(c * n // NCHUNK, (c + 1) * n // NCHUNK):")
+        s.indent()
+        if guard:
+            s(f"if not {guard}:", "    continue")
+        s("mi = m[i]")
+        s(f"acc[0] += {sign}mi * ({scalar})")
+        for a in range(3):
+            s(f"acc[{1 + a}] += {sign}mi * {vec[a]}")
+        s(f"acc[4] += {sign}mi * ({xs[1]} * {vec[2]} - {xs[2]} * {vec[1]})",
+          f"acc[5] += {sign}mi * ({xs[2]} * {vec[0]} - {xs[0]} * {vec[2]})",
+          f"acc[6] += {sign}mi * ({xs[0]} * {vec[1]} - {xs[1]} * {vec[0]})")
+        s.dedent()
+        s("part[c, :] = acc")
+        s.dedent()
+        s("out = np.zeros(7)", "for c in range(NCHUNK):", "    out += part[c, :]", "return out")
+        s.dedent()
+        s("")
+
+    vs = [f"v[i, {a}]" for a in C] + ["0.0"] * (3 - D)
+    reduction("momenta", "x, v, m", None, vs, "0.5 * (" + " + ".join(f"v[i, {a}] * v[i, {a}]" for a in C) + ")", "")
+    if plan.kinematic:
+        ks = [f"kacc[i, {a}]" for a in C] + ["0.0"] * (3 - D)
+        reduction("boundary_rates", "x, v, m, kin, kacc", "kin[i]", ks,
+                  " + ".join(f"v[i, {a}] * kacc[i, {a}]" for a in C), "-")
+
+
 def _emit_kinematic_hold(s: _Src, plan: Plan, C: range) -> None:
     """A kinematic (clamped or pulled) particle gets no acceleration: its velocity is prescribed after each stage."""
     if plan.kinematic:
         s("if kin[i]:")
-        for a in C:
-            s(f"    dvdt[i, {a}] = 0.0")
+        for a in C:  # the acceleration the particles would give it: the boundary accounts' reaction
+            s(f"    kacc[i, {a}] = dvdt[i, {a}]", f"    dvdt[i, {a}] = 0.0")
 
 
 def _emit_pair_parameters(s: _Src, plan: Plan) -> None:

@@ -20,7 +20,8 @@ import numba
 import numpy as np
 
 from . import __version__
-from .codegen import H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, _state_arrays, argument_names, load_plan_module, plan_lock
+from .codegen import (H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, _state_arrays, argument_names, has_boundaries, history_columns,
+                      load_plan_module, plan_lock)
 from .eos import EOS_KIND_ID, N_EOS_PARAMS, eos_row
 from .kernels import KERNELS
 from .particles import build_particles
@@ -43,6 +44,12 @@ SERIES = {
     "damaged_fraction": (),
     "wall_seconds": (),
 }
+#: series of plans with boundaries (walls, kinematic sets): their work and impulses since t = 0
+BOUNDARY_SERIES = {"boundary_work": (), "boundary_impulse": (3,), "boundary_angular_impulse": (3,)}
+
+
+def series_fields(plan: Plan) -> dict:
+    return dict(SERIES, **BOUNDARY_SERIES) if has_boundaries(plan) else SERIES
 
 
 #: particles per thread below which another thread costs more in synchronisation than it saves
@@ -148,7 +155,7 @@ class Simulation:
             self.evaluate()
         numba.set_num_threads(threads_for(self.n))
         if len(self.hist) < max_steps:
-            self.hist = np.zeros((max_steps, len(HISTORY)))
+            self.hist = np.zeros((max_steps, len(history_columns(self.plan))))
             self.arrays["hist"] = self.hist
         steps, t, code, bad = self.mod.advance(max_steps, self.t, t_stop, *self.args())
         self.t = t
@@ -381,6 +388,9 @@ def setup(sc: Scenario) -> Simulation:
             a["n_act"][:] = np.minimum(np.ceil(ps.damage * a["n_flaws"] - 1e-9), a["n_flaws"]).astype(np.int64)
     if plan.kinematic:
         a["kin"], a["kin_v"], a["kin_c"], a["kin_w"] = ps.kin, ps.kin_v, ps.kin_c, ps.kin_w
+        a["kacc"] = np.zeros((n, D))
+    if has_boundaries(plan):
+        a["bacc"] = np.zeros(7)  # boundary work, impulse, angular impulse since t = 0 (codegen.BOUNDARY_HISTORY)
     a.update(_materials(sc, ps.material_names))
     a["prm"] = _parameters(sc, ps.x, ps.h)
     del ps  # the particle set's own arrays (body ids, unused kinematic/damage columns) go before the sort
@@ -388,7 +398,7 @@ def setup(sc: Scenario) -> Simulation:
         a["wall_p"] = np.array([w.point for w in sc.boundaries.walls], float)
         nrm = np.array([w.normal for w in sc.boundaries.walls], float)
         a["wall_n"] = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
-    a["hist"] = np.zeros((1, len(HISTORY)))
+    a["hist"] = np.zeros((1, len(history_columns(plan))))
     sim = Simulation(sc=sc, plan=plan, mod=mod, arrays=a, pid=np.arange(n))
     sim.hist = a["hist"]
     sim.reorder()
@@ -464,8 +474,11 @@ def _limiting_particle(sim: Simulation) -> int:
 
 def _series_rows(hist: np.ndarray, wall_per_step: float) -> dict[str, np.ndarray]:
     rows = {}
-    for name in SERIES:
-        if name == "momentum":
+    names = list(SERIES) + (list(BOUNDARY_SERIES) if hist.shape[1] > len(HISTORY) else [])
+    for name in names:
+        if name in ("boundary_impulse", "boundary_angular_impulse"):
+            rows[name] = hist[:, [H[f"{name}_{k}"] for k in range(3)]]
+        elif name == "momentum":
             rows[name] = hist[:, [H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
         elif name == "angular_momentum":
             rows[name] = hist[:, [H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
@@ -477,9 +490,25 @@ def _series_rows(hist: np.ndarray, wall_per_step: float) -> dict[str, np.ndarray
 
 
 def _initial_row(sim: Simulation) -> np.ndarray:
-    row = np.zeros(len(HISTORY))
+    row = np.zeros(len(history_columns(sim.plan)))
     sim.mod.record(row, sim.t, 0.0, *sim.state_args(), sim.arrays["prm"])
+    if "bacc" in sim.arrays:
+        row[len(HISTORY):] = sim.arrays["bacc"]
     return row
+
+
+def _balance(rows: np.ndarray, name: str) -> np.ndarray:
+    """A conserved quantity of history rows less what the boundaries gave the particles: total energy minus
+    the boundaries' work, momentum (angular momentum) minus their impulse (angular impulse)."""
+    if name == "total_energy":
+        out = rows[..., H["total_energy"]]
+        return out - rows[..., H["boundary_work"]] if rows.shape[-1] > len(HISTORY) else out
+    cols = [H[f"{name}_{k}"] for k in range(3)]
+    out = rows[..., cols]
+    if rows.shape[-1] > len(HISTORY):
+        account = {"momentum": "boundary_impulse", "angular_momentum": "boundary_angular_impulse"}[name]
+        out = out - rows[..., [H[f"{account}_{k}"] for k in range(3)]]
+    return out
 
 
 def _threading_layer() -> str | None:
@@ -511,6 +540,7 @@ def _restore(sim: Simulation, path: Path) -> tuple[float, int, int]:
         st = rd.load_state(k)
         t = float(rd.times()[k])
         step = int(rd.steps()[k])
+        rd_series = rd.series()
     a = sim.arrays
     order = sim.pid
     mapping = {
@@ -527,6 +557,14 @@ def _restore(sim: Simulation, path: Path) -> tuple[float, int, int]:
     for f, key in mapping.items():
         if key in a and f in st:
             a[key][:] = np.asarray(st[f])[order].astype(a[key].dtype)
+    if "bacc" in a:  # the boundary accounts carry on from the resumed snapshot's series row
+        series = rd_series
+        if "boundary_work" in series and len(series["time"]):
+            r = int(np.searchsorted(series["time"], t * (1 + 1e-12), side="right")) - 1
+            if r >= 0:
+                a["bacc"][0] = series["boundary_work"][r]
+                a["bacc"][1:4] = series["boundary_impulse"][r]
+                a["bacc"][4:7] = series["boundary_angular_impulse"][r]
     sim.t, sim.step, sim.rates_current = t, step, False
     return t, step, k
 
@@ -608,7 +646,7 @@ def run_scenario(
         dim=sc.dim,
         fields=fields,
         precision=sc.output.precision,
-        series_fields=SERIES,
+        series_fields=series_fields(sim.plan),
         fragments=sim.plan.fracture and sc.output.fragments,
         attrs=root_attrs,
     )
@@ -635,10 +673,10 @@ def run_scenario(
         control.on_snapshot(snap_index, sim.t)
         snap_index += 1
 
-    E0 = ref[H["total_energy"]]
+    E0 = float(_balance(ref, "total_energy"))
     e_scale = abs(ref[H["kinetic_energy"]]) + abs(ref[H["internal_energy"]]) + abs(ref[H["potential_energy"]])
-    P0 = ref[[H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
-    L0 = ref[[H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
+    P0 = _balance(ref, "momentum")
+    L0 = _balance(ref, "angular_momentum")
     if resumed:
         snap_index = _carry_over(writer, Path(resume_from), sim.t)
     writer.append_series(_series_rows(row0[None, :], 0.0))
@@ -673,12 +711,12 @@ def run_scenario(
                 ke_max = max(ke_max, float(rows[:, H["kinetic_energy"]].max()))
                 max_drho = max(max_drho, float(rows[:, H["max_density_change"]].max()))
                 scale = max(e_scale, ke_max, 1e-300)
-                energy_error = max(energy_error, float(np.max(np.abs(rows[:, H["total_energy"]] - E0)) / scale))
+                energy_error = max(energy_error, float(np.max(np.abs(_balance(rows, "total_energy") - E0)) / scale))
             # adapt the chunk to about half a second of wall time
             if steps and el > 0:
                 chunk = int(min(max(steps * 0.5 / el, 1), 100000))
             steps_since_sort += steps
-            if code == 0 and not sim.plan.kinematic and not sim.plan.walls and energy_error > sc.guards.max_energy_error:
+            if code == 0 and energy_error > sc.guards.max_energy_error:
                 code, bad = -1, -1
             if code != 0:
                 if code == -1:
@@ -723,8 +761,8 @@ def run_scenario(
         diagnostic = {"quantity": "exception", "time": sim.t, "step": sim.step, "particles": [], "message": error}
     wall = time.perf_counter() - wall0
     steps_done = sim.step - (root_attrs["start_step"] or 0)
-    mom = last[[H["momentum_0"], H["momentum_1"], H["momentum_2"]]]
-    ang = last[[H["angular_momentum_0"], H["angular_momentum_1"], H["angular_momentum_2"]]]
+    mom = _balance(last, "momentum")
+    ang = _balance(last, "angular_momentum")
     cost = {
         "wall_seconds": wall,
         "compile_seconds": compile_s,
@@ -744,6 +782,10 @@ def run_scenario(
         "max_density_change": max_drho,
         "reference_error": None,
     }
+    if has_boundaries(sim.plan):  # the accounts above are net of these (docs/accuracy.md, energy and momentum accounts)
+        accuracy["boundary_work"] = float(last[H["boundary_work"]])
+        accuracy["boundary_impulse"] = [float(last[H[f"boundary_impulse_{k}"]]) for k in range(3)]
+        accuracy["boundary_angular_impulse"] = [float(last[H[f"boundary_angular_impulse_{k}"]]) for k in range(3)]
     result = RunResult(
         status=status,
         n_particles=sim.n,
