@@ -94,6 +94,10 @@ def validate(scenario: Path = typer.Argument(..., help="scenario JSON file"), no
     except GeometryError as exc:
         geometry_rejected(exc)
     plan = resolve_plan(sc)
+    from .cost import plan_cached, scene_estimate
+
+    cached = plan_cached(sc)
+    est = scene_estimate(sc, cached=cached)
     print(f"{scenario}: valid")
     print("effects: " + "; ".join(plan.effects()))
     print(f"particles: {est['particles']:,}, memory ~ {est['memory']['peak_bytes'] / 2**20:.0f} MiB")
@@ -105,9 +109,10 @@ def format_estimate(est: dict) -> str:
     steps = est.get("steps_range", (est["steps"], est["steps"]))
     st = f"{steps[0]:,}" if steps[0] == steps[1] else f"{steps[0]:,}-{steps[1]:,}"
     out = (f"steps ~ {st} (dt ~ {est['dt_estimate']:.3g} s, set by {est.get('dt_criterion', 'courant')}), "
-           f"wall ~ {_seconds(lo)} - {_seconds(hi)}")
+           f"wall ~ {_seconds(est['wall_seconds'])} (range {_seconds(lo)} - {_seconds(hi)}")
     if est.get("compile_seconds"):
-        out += f" (of which compiling {_seconds(est['compile_seconds'])})"
+        out += f", compiling the plan {_seconds(est['compile_seconds'])} if it is not cached"
+    out += ")"
     if est.get("threads"):
         out += f" on {est['threads']} thread{'s' if est['threads'] > 1 else ''}"
     return out + f", output ~ {est['output_bytes'] / 1e6:.3g} MB"
@@ -283,6 +288,45 @@ def format_summary(s: dict) -> str:
     if diag:
         lines.append(f"  diagnostic {diag.get('message', diag) if isinstance(diag, dict) else diag}")
     return "\n".join(lines)
+
+
+@app.command()
+def plan(
+    scenario: Path = typer.Argument(..., help="scenario JSON file with an analytic reference"),
+    error: float | None = typer.Option(None, "--error", help="target relative error of the reference's metric, e.g. 0.01"),
+    budget: float | None = typer.Option(None, "--budget", help="wall-time budget [s]: the finest resolution that fits"),
+    threads: int = typer.Option(1, "--threads", min=1, help="threads the run will use"),
+    write: Path | None = typer.Option(None, "--write", help="write the proposed scenario to this JSON file"),
+    as_json: bool = typer.Option(False, "--json", help="the proposal as JSON"),
+):
+    """Propose the resolution for an error target (or a time budget): dx, predicted error and cost, confidence."""
+    from .study import plan_resolution
+
+    sc = load_scenario(scenario)
+    if (error is None) == (budget is None):
+        say("--error/--budget", "give one of them")
+        raise typer.Exit(2)
+    try:
+        p = plan_resolution(sc, error=error, budget=budget, threads=threads)
+    except ValueError as exc:
+        msg = str(exc)
+        where, _, rest = msg.partition(": ")
+        say({"error": "--error", "budget": "--budget"}.get(where, where), rest or msg)
+        raise typer.Exit(2)
+    if write is not None:
+        write.write_text(json.dumps(p["scenario"], indent=1))
+    if as_json:
+        print(json.dumps({k: v for k, v in p.items() if k != "scenario" or write is None}, indent=1, default=list))
+        return
+    lo, hi = p["predicted_error_range"]
+    wlo, whi = p["wall_seconds_range"]
+    print(f"{scenario}: {p['reference']} ({p['metric']})")
+    print(f"  resolution.dx = {p['dx']:.4g} m ({p['dx_factor']:.3g} x the scene's), {p['particles']:,} particles, ~{p['steps']:,} steps")
+    print(f"  predicted error {p['predicted_error']:.3g} (range {lo:.3g} - {hi:.3g}); order {p['order']:.2f}, floor {p['error_floor']:.3g}")
+    print(f"  predicted wall {_seconds(p['wall_seconds'])} (range {_seconds(wlo)} - {_seconds(whi)}) on {p['threads']} thread(s)")
+    print(f"  confidence {p['confidence']}: " + "; ".join(p["notes"]))
+    if write is not None:
+        print(f"  scenario written to {write}")
 
 
 @app.command()

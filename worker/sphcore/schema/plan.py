@@ -164,52 +164,29 @@ def estimate_particles(sc: Scenario) -> int:
     return int(round(n))
 
 
-#: measured cost of one particle-step on one core of the reference machine [s] (docs/performance.md)
-COST_PER_PARTICLE_STEP = {1: 2.0e-7, 2: 6.0e-7, 3: 1.6e-6}
-# fixed cost of a step whatever the particle count (parallel regions of two right-hand sides, stages and
-# diagnostics under the workers' OpenMP layer; ~0.4 ms each under workqueue, docs/service.md)
-STEP_OVERHEAD_SECONDS = 1.0e-4
+def estimate_cost(sc: Scenario, particles: int | None = None, threads: int | None = None, cached: bool | None = None) -> dict:
+    """Particles, steps, wall time (with its range) and output size before running (sphcore.cost.predict_wall:
+    every time-step criterion of the solver, compilation, setup, snapshots)."""
+    from ..cost import predict_wall
 
-
-def estimate_cost(sc: Scenario, particles: int | None = None, threads: int | None = None) -> dict:
-    """Particles, steps and wall time before running.
-
-    dt from the solver's Courant criterion, C h / (c_L (1 + 1.2 alpha) + 2 |v|), with the artificial
-    viscosity's share of the signal speed (Monaghan 1992), and the bodies' speeds standing in for the
-    approach term; wall time from a cost per particle-step plus a fixed cost per step.
-    """
     n = estimate_particles(sc) if particles is None else particles
-    h = sc.resolution.h_over_dx * min((b.dx or sc.resolution.dx) for b in sc.bodies)
-    c = 0.0
-    av = sc.physics.artificial_viscosity
-    av_factor = 1.0 + 1.2 * av.alpha if av.kind == "monaghan" else 1.0
-    for b in sc.bodies:
-        m = sc.materials[b.material]
-        if m.eos.kind == "ideal_gas":
-            e = b.internal_energy
-            if e is None:
-                e = b.pressure / ((m.eos.gamma - 1.0) * m.density)
-            cb = math.sqrt(m.eos.gamma * (m.eos.gamma - 1.0) * max(e, 0.0))
-        else:
-            cb = m.longitudinal_wave_speed()
-        v = math.sqrt(sum(x * x for x in (b.velocity or [0.0])))
-        c = max(c, cb * av_factor + 2.0 * v)
-    c = max(c, 1e-12)
-    dt = sc.integrator.fixed_dt or sc.integrator.courant * h / c
-    if sc.integrator.dt_max:
-        dt = min(dt, sc.integrator.dt_max)
-    steps = min(int(math.ceil(sc.time.t_end / dt)), sc.time.max_steps)
-    snaps = int(sc.time.t_end / sc.output.snapshot_interval) + 1
+    w = predict_wall(sc, particles=n, threads=threads, cached=cached)
+    snaps = int(sc.time.t_end / sc.output.snapshot_interval + 1e-9) + 1
     plan = resolve_plan(sc)
-    nfields = len(sc.output.fields or plan.fields())
+    names = sc.output.fields or plan.fields()
     bytes_per = 8 if sc.output.precision == "float64" else 4
     widths = {"position": sc.dim, "velocity": sc.dim, "deviatoric_stress": sc.dim * sc.dim}
-    per_particle = sum(widths.get(f, 1) for f in (sc.output.fields or plan.fields()))
+    per_particle = sum(widths.get(f, 1) for f in names)
     return {
         "particles": n,
-        "steps": steps,
-        "dt_estimate": dt,
+        "steps": w["steps"],
+        "steps_range": w["steps_range"],
+        "dt_estimate": w["dt"],
+        "dt_criterion": w["dt_criterion"],
         "snapshots": snaps,
-        "output_bytes": int(n * per_particle * bytes_per * snaps) if nfields else 0,
-        "wall_seconds": steps * (n * COST_PER_PARTICLE_STEP[sc.dim] + STEP_OVERHEAD_SECONDS),
+        "output_bytes": int(n * per_particle * bytes_per * snaps) if names else 0,
+        "wall_seconds": w["wall_seconds"],
+        "wall_seconds_range": w["wall_seconds_range"],
+        "compile_seconds": w["compile_seconds"],
+        "threads": w["threads"],
     }
