@@ -164,3 +164,79 @@ def test_cli_study_local_runs_the_table_and_estimate(tmp_path):
     # a second run reads the cached files
     r2 = runner.invoke(app, ["study", str(p), "--local", "--out", str(tmp_path / "runs")])
     assert r2.exit_code == 0 and "(cached)" in r2.output
+
+
+# ---------------------------------------------------------------------------------------------
+# resolution from an error target (sphcore.study.plan_resolution)
+from sphcore.schema import Scenario  # noqa: E402
+from sphcore.study import CONVERGENCE, fit_error_model, plan_resolution  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def shipped(name: str) -> Scenario:
+    return Scenario.model_validate_json((ROOT / "examples" / f"{name}.json").read_text())
+
+
+def test_error_model_recovers_a_power_law_and_a_floor():
+    dx = [0.004, 0.002, 0.001, 0.0005]
+    m = fit_error_model(dx, [3.0 * d**1.5 for d in dx])
+    assert m["order"] == pytest.approx(1.5, rel=1e-6) and m["floor"] == 0.0
+    m = fit_error_model(dx, [0.01 + 40.0 * d**2 for d in dx])
+    assert m["floor"] == pytest.approx(0.01, rel=0.05) and m["order"] == pytest.approx(2.0, rel=0.1)
+
+
+def test_plan_resolution_interpolates_the_measured_table():
+    ref = CONVERGENCE["sod_shock_tube"]
+    p = plan_resolution(shipped("sod_shock_tube"), error=ref["error"][1])
+    assert p["dx"] == pytest.approx(ref["dx"][1], rel=0.05) and p["confidence"] == "high"
+    assert p["scenario"]["resolution"]["dx"] == pytest.approx(p["dx"])
+    # body dx scale with resolution.dx, as in a study's dx axis
+    sc = shipped("sod_shock_tube")
+    f = p["dx"] / sc.resolution.dx
+    assert [b["dx"] for b in p["scenario"]["bodies"]] == pytest.approx([b.dx * f for b in sc.bodies])
+    assert p["wall_seconds_range"][0] <= p["wall_seconds"] <= p["wall_seconds_range"][1]
+
+
+def test_plan_resolution_refuses_in_words():
+    with pytest.raises(ValueError, match="^error: 0.005 is below the error floor"):
+        plan_resolution(shipped("elastic_wave_bar"), error=0.005)
+    with pytest.raises(ValueError, match="^reference: no measured convergence"):
+        plan_resolution(shipped("taylor_bar"), error=0.1)
+    with pytest.raises(ValueError, match="exactly one"):
+        plan_resolution(shipped("sod_shock_tube"))
+    far = plan_resolution(shipped("oscillating_plate"), error=0.005)
+    assert far["confidence"] == "low" and "outside" in " ".join(far["notes"])
+
+
+def test_plan_resolution_for_a_budget_fits_it():
+    p = plan_resolution(shipped("sod_shock_tube"), budget=5.0)
+    assert p["wall_seconds"] <= 5.0
+    finer = plan_resolution(shipped("sod_shock_tube"), budget=20.0)
+    assert finer["dx"] < p["dx"] and finer["predicted_error"] < p["predicted_error"]
+
+
+@pytest.mark.parametrize("name,target", [("sod_shock_tube", 0.008), ("elastic_wave_bar", 0.025)])
+def test_the_proposed_resolution_meets_the_target(tmp_path, name, target):
+    """Run at the proposed dx: the achieved error is within 1.5x of the target."""
+    from sphcore.runner import run_scenario
+
+    p = plan_resolution(shipped(name), error=target)
+    res = run_scenario(Scenario.model_validate(p["scenario"]), tmp_path / "r.h5")
+    assert res.status == "succeeded", res.error
+    got = res.accuracy["reference_error"]["value"]
+    assert target / 1.5 <= got <= target * 1.5, (p["dx"], got)
+
+
+def test_cli_plan_prints_the_proposal(tmp_path):
+    from typer.testing import CliRunner
+
+    from sphcore.cli import app
+
+    out = tmp_path / "p.json"
+    res = CliRunner().invoke(app, ["plan", str(ROOT / "examples/sod_shock_tube.json"), "--error", "0.01", "--write", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "resolution.dx = " in res.output and "confidence high" in res.output
+    assert Scenario.model_validate_json(out.read_text()).resolution.dx < 0.0025
+    res = CliRunner().invoke(app, ["plan", str(ROOT / "examples/elastic_wave_bar.json"), "--error", "0.001"])
+    assert res.exit_code == 2 and "--error: 0.001 is below the error floor" in res.output and "Traceback" not in res.output

@@ -19,9 +19,12 @@ import csv
 import hashlib
 import io
 import itertools
+import json
 import math
+from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from .schema.scenario import Scenario
@@ -462,3 +465,190 @@ def run_local(study: Study, out_dir, *, reuse: bool = True, log=print, estimate:
         log(f"[{i + 1}/{n_runs(study)}] {params}: {run['status']}, wall {run['cost'].get('wall_seconds', 0):.2f} s"
             + (f", error {err:.4g}" if isinstance(err, float) else "") + (" (cached)" if done else ""))
     return {"study": study.model_dump(mode="json"), "probe": probe, "runs": runs, "table": collect(study, runs)}
+
+
+# =============================================================================================
+# resolution from an error target or a time budget
+#
+#: measured error against dx of the shipped example of each analytic reference (the error each run reports in
+#: accuracy.reference_error, primary metric): the data the resolution planner fits. Source: the studies of
+#: docs/accuracy.md (benchmarks/accuracy/run.py); the cantilever from benchmarks/validation/plate_modes_sph.py
+#: (shipped plate, clamped, after the clamp-lattice and closer-pairs fixes).
+CONVERGENCE = {
+    "sod_shock_tube": {"example": "sod_shock_tube", "metric": "l1_density",
+                       "dx": [0.005, 0.0025, 0.00125, 0.000625], "error": [0.01848, 0.01033, 0.006459, 0.004779],
+                       "source": "docs/accuracy.md, Sod shock tube, cubic spline"},
+    "elastic_wave": {"example": "elastic_wave_bar", "metric": "front_position_error",
+                     "dx": [0.002, 0.001, 0.0005, 0.00025], "error": [0.07777, 0.02488, 0.01883, 0.01566],
+                     "source": "docs/accuracy.md, elastic wave in a bar"},
+    "cantilever_period": {"example": "oscillating_plate", "metric": "period_error",
+                          "dx": [0.004, 0.002, 0.0013333333333333333], "error": [0.181, 0.041, 0.0265],
+                          "source": "benchmarks/validation/plate_modes_sph.py clamped DX (docs/accuracy.md)"},
+}
+
+
+def fit_error_model(dx: list[float], err: list[float]) -> dict[str, float]:
+    """err(dx) = floor + A dx^p: p and A by least squares in log space after removing the floor; the floor is
+    the one (between 0 and 0.95 of the smallest error) that fits best. A floor is what no dx removes (the
+    elastic wave's kernel-sum speed error, 1.5 %); without one the model is the plain power law."""
+    d = np.asarray(dx, float)
+    e = np.asarray(err, float)
+    best = None
+    emin = float(e.min())
+    grid = np.concatenate([np.linspace(0.0, 0.95 * emin, 96), emin * (1.0 - np.logspace(-4, -1.3, 40))])
+    best_floor = _best_floor(d, e, grid)
+    step = 0.95 * emin / 95
+    fine = np.clip(np.linspace(best_floor - step, best_floor + step, 201), 0.0, emin * (1 - 1e-6))
+    for floor in np.unique(np.concatenate([[0.0], grid, fine])):
+        y = np.log(e - floor)
+        x = np.log(d)
+        p, logA = np.polyfit(x, y, 1)
+        if p <= 0:
+            continue
+        res = float(np.sqrt(np.mean((np.log(floor + np.exp(logA) * d**p) - np.log(e)) ** 2)))
+        if len(d) <= 3 and floor > 0:  # three points do not determine three parameters: no floor
+            continue
+        if best is None or res < best["residual"] - 1e-12:
+            best = {"floor": float(floor), "A": float(np.exp(logA)), "order": float(p), "residual": res}
+    if best is None:
+        raise ValueError("the measured errors do not fall with dx")
+    return best
+
+
+def _best_floor(d, e, grid) -> float:
+    best, arg = math.inf, 0.0
+    for floor in grid:
+        p, logA = np.polyfit(np.log(d), np.log(e - floor), 1)
+        res = float(np.mean((np.log(floor + np.exp(logA) * d**p) - np.log(e)) ** 2))
+        if p > 0 and res < best:
+            best, arg = res, float(floor)
+    return arg
+
+
+def _error_at(m: dict, dx: float) -> float:
+    return m["floor"] + m["A"] * dx ** m["order"]
+
+
+def _dx_for(m: dict, target: float) -> float | None:
+    if target <= m["floor"]:
+        return None
+    return ((target - m["floor"]) / m["A"]) ** (1.0 / m["order"])
+
+
+def plan_resolution(sc: Scenario, error: float | None = None, budget: float | None = None,
+                    threads: int = 1, data: dict | None = None) -> dict[str, Any]:
+    """Resolution for an error target (``error``, the reference's primary metric, relative) or a wall-time
+    budget (``budget`` seconds), for a scene with an analytic reference: dx from the measured convergence of the
+    reference's shipped example (``CONVERGENCE``, or ``data`` with the same keys: dx, error, metric), the
+    predicted error there, the predicted cost (sphcore.cost.predict_wall) and a confidence statement.
+
+    Returns dx, the proposed scenario (JSON), predicted error and wall time (with range), particles, steps,
+    the fitted model (order, floor) and ``confidence``: "high" inside the measured dx range on the shipped
+    example's physics, "medium" a short way outside it (less than 2x beyond the finest measured dx) or on a
+    scene that differs from the shipped example in more than dx, "low" further out; ``notes`` says why.
+    Raises ValueError (naming the field) for a scene without reference data or an impossible request."""
+    from .cost import count_particles, predict_wall
+
+    if (error is None) == (budget is None):
+        raise ValueError("give exactly one of error or budget")
+    if error is not None and not (0.0 < error < 1.0):
+        raise ValueError("error: a relative error between 0 and 1")
+    if budget is not None and not budget > 0:
+        raise ValueError("budget: seconds, above 0")
+    kind = sc.reference
+    ref = (data or CONVERGENCE).get(kind) if kind != "none" else None
+    if ref is None:
+        raise ValueError(f"reference: no measured convergence for reference {kind!r} (have: {sorted(CONVERGENCE)}); "
+                         "run a study (sphlab study) with a dx axis to measure one")
+    model = fit_error_model(ref["dx"], ref["error"])
+    notes = [f"error model {model['floor']:.3g} + {model['A']:.3g} dx^{model['order']:.2f} fitted to "
+             f"{len(ref['dx'])} runs ({ref.get('source', 'given data')}); rms log residual {model['residual']:.2f}"]
+    # the data were measured on the shipped example at its dx; a scene scaled differently scales dx with it
+    base_dx = sc.resolution.dx
+
+    def proposal(dx):
+        v = variant(sc, {"dx": dx})
+        n = count_particles(v).total
+        w = predict_wall(v, particles=n, threads=threads)
+        return v, n, w
+
+    if error is not None:
+        dx = _dx_for(model, error)
+        if dx is None:
+            raise ValueError(f"error: {error:g} is below the error floor {model['floor']:.3g} of this scene's "
+                             f"{ref['metric']}, which no resolution removes ({notes[0]})")
+    else:
+        # the largest error (coarsest dx) whose predicted wall time fits: bisection in log dx
+        lo, hi = min(ref["dx"]) / 64.0, max(ref["dx"])
+        if proposal(hi)[2]["wall_seconds"] > budget:
+            raise ValueError(f"budget: {budget:g} s is below the cost of the coarsest useful run "
+                             f"({proposal(hi)[2]['wall_seconds']:.3g} s at dx = {hi:g})")
+        for _ in range(40):
+            mid = math.sqrt(lo * hi)
+            if proposal(mid)[2]["wall_seconds"] > budget:
+                lo = mid
+            else:
+                hi = mid
+        dx = hi
+    dx = _whole_spacings(sc, dx, finer=error is not None)  # a target: not coarser; a budget: not dearer
+    v, n, w = proposal(dx)
+    pred = _error_at(model, dx)
+    finest, coarsest = min(ref["dx"]), max(ref["dx"])
+    if finest <= dx <= coarsest:
+        confidence = "high"
+        notes.append("inside the measured dx range")
+    elif finest / 2 <= dx <= coarsest * 2:
+        confidence = "medium"
+        notes.append(f"extrapolated {'below the finest' if dx < finest else 'above the coarsest'} measured dx "
+                     f"({finest:g} .. {coarsest:g})")
+    else:
+        confidence = "low"
+        notes.append(f"far outside the measured dx range ({finest:g} .. {coarsest:g}): the order may change")
+    same = _same_physics(sc, ref.get("example"))
+    if same is False:
+        if confidence == "high":
+            confidence = "medium"
+        notes.append(f"the convergence was measured on examples/{ref.get('example')}.json; this scene differs in more "
+                     "than dx, so its error constant may differ (its order usually does not)")
+    # the model's own scatter: the worst log residual of the fit, as a factor on the predicted error
+    spread = math.exp(max(model["residual"], 0.05) * 2.0)
+    return {
+        "reference": kind, "metric": ref["metric"], "dx": dx, "dx_factor": dx / base_dx,
+        "predicted_error": pred, "predicted_error_range": (pred / spread, pred * spread),
+        "particles": n, "steps": w["steps"], "wall_seconds": w["wall_seconds"],
+        "wall_seconds_range": w["wall_seconds_range"], "threads": w["threads"],
+        "order": model["order"], "error_floor": model["floor"], "confidence": confidence, "notes": notes,
+        "scenario": json.loads(v.model_dump_json()),
+    }
+
+
+def _whole_spacings(sc: Scenario, dx: float, finer: bool = True) -> float:
+    """The next finer (or coarser) dx at which every box side of the scene is a whole number of spacings where
+    the smallest one is: the measured errors are for such lattices (a box of 5.4 spacings leaves a part-spacing
+    gap at a boundary, e.g. the elastic wave's piston, and the error jumps)."""
+    from .schema.scenario import _extent
+
+    f = dx / sc.resolution.dx
+    boxes = [(b, (b.dx or sc.resolution.dx) * f) for b in sc.bodies if b.shape.kind == "box"]
+    if not boxes:
+        return dx
+    b, bdx = min(boxes, key=lambda t: _extent(t[0].shape) / t[1])
+    ext = _extent(b.shape)
+    k = math.ceil(ext / bdx - 1e-9) if finer else max(math.floor(ext / bdx + 1e-9), 2)
+    return ext / k * (dx / bdx)
+
+
+def _same_physics(sc: Scenario, example: str | None) -> bool | None:
+    """Whether ``sc`` is the shipped example up to dx, name and output (None: example not found)."""
+    if not example:
+        return None
+    path = Path(__file__).resolve().parents[2] / "examples" / f"{example}.json"
+    if not path.exists():
+        return None
+    ex = Scenario.model_validate_json(path.read_text())
+    a = variant(sc, {"dx": ex.resolution.dx}).model_dump(mode="json")
+    b = ex.model_dump(mode="json")
+    for d in (a, b):
+        for k in ("name", "description", "output", "guards"):
+            d.pop(k, None)
+    return a == b
