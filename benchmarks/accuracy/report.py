@@ -21,19 +21,14 @@ ADVICE: dict[str, str] = {
         "the knee of the curve; the example's default."
     ),
     "cantilever": (
-        "**Measured before the fifth session's two fixes** (artificial stress on closer-than-spacing pairs "
-        "only, and a clamp whose lattice continues the plate's; docs/validation.md, cantilever): rerun "
-        "`benchmarks/accuracy/run.py` for this table. With them the shipped plate is +18.1 / +4.1 / +2.65 % "
-        "long at dx = 0.004 / 0.002 / 0.00133 (`benchmarks/validation/plate_modes_sph.py clamped DX`), so it "
-        "converges, and dx = 0.002 (ten particles through the thickness) meets the 5 % in about a minute. The "
-        "earlier reading, that the corrected scheme had converged at 7.2 %, came from the misaligned "
-        "clamp at 1.33 mm. Halving the Courant factor changed the period by less than 1e-4 relative at every "
+        "The table above was measured without the closer-pairs artificial stress and with a clamp lattice offset from the plate's (docs/validation.md, cantilever); `benchmarks/accuracy/run.py --only cantilever` re-measures it. With both, the shipped plate is +18.1 / +4.1 / +2.65 % long at dx = 0.004 / 0.002 / 0.00133 (`benchmarks/validation/plate_modes_sph.py clamped DX`): it converges (order 1.8, the data `sphlab plan` uses), and dx = 0.002 (ten particles through the thickness) meets 5 % in about a minute. The 7.2 % plateau of the table at 1.33 mm is the offset clamp's. "
+        "Halving the Courant factor changed the period by less than 1e-4 relative at every "
         "resolution and doubled the cost: the time step is not where the error comes from. The period is "
         "measured over the first quarter only (T = 4 x the first zero crossing of the tip velocity)."
     ),
     "cantilever_plain": (
         "Without the corrections the plate is too soft and converges at first order: 38 %, 18 % and 12 % at "
-        "dx = 0.004, 0.002 and 0.00133 (order 1.03), so reaching the corrected scheme's 7 % (its figure before the fifth session's fixes) would take roughly "
+        "dx = 0.004, 0.002 and 0.00133 (order 1.03), so reaching 7 % would take roughly "
         "dx = 0.0008: about 7800 particles and 41000 steps, some ten minutes by the measured cost per "
         "particle-step, against one minute for the corrected run at dx = 0.002 that reaches the same 7 %. The "
         "corrections cost about 1.7x per particle-step (8.2 s against 4.8 s at dx = 0.004). Always switch them on for bending; as for "
@@ -109,6 +104,10 @@ def _extra(name: str, table: dict) -> str:
     return "\n".join(out)
 
 
+#: the reference part of the report that does not come from the studies (estimates, resolution, accounts)
+PREAMBLE = (Path(__file__).resolve().parent / "preamble.md")
+
+
 def write_report(studies: dict, results: dict, doc: Path, img: Path, machine: str) -> None:
     img.mkdir(parents=True, exist_ok=True)
     parts = [
@@ -126,13 +125,15 @@ def write_report(studies: dict, results: dict, doc: Path, img: Path, machine: st
         "loops skip most of the viscosity and stress work; read it as a lower bound there. (A study whose "
         "runs were rebuilt from cached files with `--report-only` took its probe when the report was written.)",
         "",
-        "Errors are those every run now reports in `accuracy.reference_error` (`sphcore/references.py`): the "
+        "Errors are those every run reports in `accuracy.reference_error` (`sphcore/references.py`): the "
         "`value` of the scene's analytic reference. The Pareto front (marked `*`) holds the runs that no other "
         "run beats in both wall time and error (it counts differences in the sixth digit, so runs that differ only "
         "in the Courant factor can both be on it). The observed order is the least-squares slope of log error "
         "against log dx.",
         "",
     ]
+    if PREAMBLE.exists():
+        parts += [PREAMBLE.read_text().rstrip("\n"), ""]
     for name, res in results.items():
         st = studies[name]
         t = res["table"]
