@@ -269,6 +269,10 @@ PAIR_SECONDS = {1: 2.4e-8, 2: 2.9e-8, 3: 4.3e-8}
 #: factors on the pair cost for the effects that add work per pair
 PAIR_FACTORS = {"fracture": 1.07, "kernel_gradient_correction": 1.35, "quadratic_correction": 1.6,
                 "artificial_stress": 1.25, "variable_h": 1.1}
+#: summation density's extra neighbour loops (first_pass: rho, omega and h): the three summation examples of
+#: benchmarks/cost_model.py took 2.2x (noh_implosion_2d), 2.7x (gas_expansion_2d) and 3.8x (sedov_blast_2d) the
+#: CPU seconds per step of the one-loop pair cost; their geometric mean
+SUMMATION_FACTOR = 2.8
 #: seconds per particle per step outside the pair loops (stages, corrections, EOS, record, guard), 1 thread
 PARTICLE_SECONDS = {1: 4.0e-7, 2: 6.0e-7, 3: 9.0e-7}
 #: fixed seconds per step (about ten parallel regions and the Python chunk loop), 1 and more threads
@@ -463,6 +467,8 @@ def predict_wall(sc: Scenario, particles: int | None = None, threads: int | None
     for flag, f in PAIR_FACTORS.items():
         if getattr(plan, flag, False):
             pair *= f
+    if plan.density == "summation":  # a second neighbour loop per right-hand side (first_pass: rho, omega)
+        pair *= SUMMATION_FACTOR
     speed = 1.0 if used == 1 else used * THREAD_EFFICIENCY
     per_step = (2.0 * n * (nb * pair) + n * PARTICLE_SECONDS[sc.dim]) / speed + STEP_SECONDS[1 if threads == 1 else 2]
     snaps = int(sc.time.t_end / sc.output.snapshot_interval + 1e-9) + 1
