@@ -470,7 +470,7 @@ def predict_wall(sc: Scenario, particles: int | None = None, threads: int | None
     if plan.density == "summation":  # a second neighbour loop per right-hand side (first_pass: rho, omega)
         pair *= SUMMATION_FACTOR
     speed = 1.0 if used == 1 else used * THREAD_EFFICIENCY
-    per_step = (2.0 * n * (nb * pair) + n * PARTICLE_SECONDS[sc.dim]) / speed + STEP_SECONDS[1 if threads == 1 else 2]
+    per_step = (2.0 * n * (nb * pair) + n * PARTICLE_SECONDS[sc.dim]) / speed + STEP_SECONDS[1 if used == 1 else 2]
     snaps = int(sc.time.t_end / sc.output.snapshot_interval + 1e-9) + 1
     fragments = plan.fracture and sc.output.fragments
     snap = n * (SNAPSHOT_PER_PARTICLE + (FRAGMENTS_PER_PARTICLE if fragments else 0.0))
