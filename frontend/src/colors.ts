@@ -90,8 +90,9 @@ export function computeRange(values: ArrayLike<number>, info?: FieldInfo, mode: 
     lo = quantileSorted(finite, 0.01);
     hi = quantileSorted(finite, 0.99);
   }
-  if (info?.signed && lo < 0 && hi > 0) {
-    const m = Math.max(-lo, hi);
+  // signed fields get a diverging map by default: zero must sit at its neutral middle, whatever the sign of the data
+  if (info?.signed && (lo !== 0 || hi !== 0)) {
+    const m = Math.max(Math.abs(lo), Math.abs(hi));
     return [-m, m];
   }
   return widenDegenerate(lo, hi);
@@ -251,4 +252,30 @@ export function mapColours(values: ArrayLike<number>, table: Uint8Array, lo: num
     o32[i] = t32[t <= 0 ? 0 : t >= size ? last : t | 0]; // t < size here, so t | 0 is floor(t)
   }
   return rgba;
+}
+
+/** The colour of fragment `label` (0 = largest): golden-angle hues; debris (-1) dark grey. */
+export function fragmentRGB(label: number): [number, number, number] {
+  if (label < 0) return [70, 70, 76];
+  const hue = (label * 137.508 + 20) % 360;
+  const l = label % 2 ? 0.6 : 0.5;
+  // HSL → RGB, saturation 0.75
+  const s = 0.75;
+  const c = (1 - Math.abs(2 * l - 1)) * s;
+  const x = c * (1 - Math.abs(((hue / 60) % 2) - 1));
+  const m = l - c / 2;
+  const [r, g, b] = hue < 60 ? [c, x, 0] : hue < 120 ? [x, c, 0] : hue < 180 ? [0, c, x] : hue < 240 ? [0, x, c] : hue < 300 ? [x, 0, c] : [c, 0, x];
+  return [Math.round(255 * (r + m)), Math.round(255 * (g + m)), Math.round(255 * (b + m))];
+}
+
+export function fragmentColour(label: number): string {
+  const [r, g, b] = fragmentRGB(label);
+  return `rgb(${r},${g},${b})`;
+}
+
+/** A categorical table over labels −1 … count−1 (range [−1.5, count − 0.5]). */
+export function fragmentTable(count: number): Uint8Array {
+  const out = new Uint8Array(4 * (count + 1));
+  for (let i = 0; i <= count; i++) out.set([...fragmentRGB(i - 1), 255], 4 * i);
+  return out;
 }

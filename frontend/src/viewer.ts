@@ -1,10 +1,18 @@
 /**
- * The 3D particle viewer (vtk.js): points coloured through a 256-entry colour table. The RGBA bytes
- * are computed here in one typed-array pass (`mapColours`) and handed to vtk.js as direct colours:
- * a ColorTransferFunction takes seconds per recolour at 1e6 points, vtkLookupTable's own mapping
- * ~35 ms at 1e5, this pass under 1 ms at 1e5 and ~6 ms at 1e6 (frontend.md).
+ * The 3D particle viewer (vtk.js).
+ *
+ * - Particles are lit sphere impostors (vtkSphereMapper: one camera-facing triangle per particle,
+ *   the sphere ray-cast in the fragment shader) with a radius in metres, or flat points.
+ * - Colours: the RGBA bytes are computed here in one typed-array pass (`mapColours`) through a
+ *   256-entry table and handed to vtk.js as direct colours (frontend.md: a ColorTransferFunction
+ *   takes seconds per recolour at 1e6 points).
+ * - Level of detail: while the camera moves, an evenly strided subset of the visible particles is
+ *   drawn (its size adapts to the measured frame times); the full set returns when the motion stops.
+ * - A mask (threshold, isolated fragments) hides particles; a plane or slab clips them.
+ * - A 2D overlay draws the labelled axes and a scale bar; a line box shows the data bounds.
  */
 import '@kitware/vtk.js/Rendering/Profiles/Geometry';
+import '@kitware/vtk.js/Rendering/OpenGL/SphereMapper';
 
 import vtkCellArray from '@kitware/vtk.js/Common/Core/CellArray';
 import vtkDataArray from '@kitware/vtk.js/Common/Core/DataArray';
@@ -15,50 +23,21 @@ import vtkMouseCameraTrackballPanManipulator from '@kitware/vtk.js/Interaction/M
 import vtkMouseCameraTrackballZoomManipulator from '@kitware/vtk.js/Interaction/Manipulators/MouseCameraTrackballZoomManipulator';
 import vtkInteractorStyleManipulator from '@kitware/vtk.js/Interaction/Style/InteractorStyleManipulator';
 import vtkInteractorStyleTrackballCamera from '@kitware/vtk.js/Interaction/Style/InteractorStyleTrackballCamera';
-import vtkOrientationMarkerWidget from '@kitware/vtk.js/Interaction/Widgets/OrientationMarkerWidget';
 import vtkActor from '@kitware/vtk.js/Rendering/Core/Actor';
-import vtkAxesActor from '@kitware/vtk.js/Rendering/Core/AxesActor';
-import vtkColorTransferFunction from '@kitware/vtk.js/Rendering/Core/ColorTransferFunction';
-import vtkColorMaps from '@kitware/vtk.js/Rendering/Core/ColorTransferFunction/ColorMaps';
-import { ColorSpace } from '@kitware/vtk.js/Rendering/Core/ColorTransferFunction/Constants';
 import vtkMapper from '@kitware/vtk.js/Rendering/Core/Mapper';
 import vtkRenderer from '@kitware/vtk.js/Rendering/Core/Renderer';
+import vtkSphereMapper from '@kitware/vtk.js/Rendering/Core/SphereMapper';
 import { ColorMode, ScalarMode } from '@kitware/vtk.js/Rendering/Core/Mapper/Constants';
 import vtkGenericRenderWindow from '@kitware/vtk.js/Rendering/Misc/GenericRenderWindow';
 
-import { categoricalTable, formatValue, mapColours, niceTicks, rgbPointsToTable } from './colors';
+import { DEFAULT_PRESET, presetTable } from './colormaps';
+import { categoricalTable, formatValue, mapColours, niceTicks } from './colors';
+import {
+  CameraState, cameraBasis, ClipPlane, formatLength, pickPoint, planeInBounds, robustBounds, scaleBarLength, Vec3, worldPerPixel,
+} from './geometry';
 import { bounds3 } from './snapshot';
 
-export const PRESETS = [
-  'Viridis (matplotlib)',
-  'Inferno (matplotlib)',
-  'Plasma (matplotlib)',
-  'Cool to Warm',
-  'Turbo',
-  'Jet',
-  'Black-Body Radiation',
-  'Grayscale',
-  'X Ray',
-];
-
-/** RGBA bytes (256 entries) of a preset; Diverging presets with more than 3 points are interpolated in RGB. */
-export function presetTable(name: string): Uint8Array {
-  const p = vtkColorMaps.getPresetByName(name) as { RGBPoints?: number[]; ColorSpace?: string } | undefined;
-  if (!p || !p.RGBPoints) return rgbPointsToTable([0, 0, 0, 0, 1, 1, 1, 1]);
-  const pts = p.RGBPoints;
-  if (p.ColorSpace === 'Diverging' && pts.length <= 12) {
-    const ctf = vtkColorTransferFunction.newInstance();
-    ctf.applyColorMap(p as never);
-    ctf.setMappingRange(0, 1);
-    ctf.updateRange();
-    ctf.setColorSpace(ColorSpace.DIVERGING);
-    return Uint8Array.from(ctf.getUint8Table(0, 1, 256, true));
-  }
-  const lo = pts[0];
-  const hi = pts[pts.length - 4];
-  const norm = pts.map((v, i) => (i % 4 === 0 ? (v - lo) / (hi - lo || 1) : v));
-  return rgbPointsToTable(norm, 256);
-}
+export { PRESETS } from './colormaps';
 
 export interface RenderTiming {
   cpuMs: number;
@@ -67,58 +46,161 @@ export interface RenderTiming {
 }
 
 export type CameraPreset = '+x' | '-x' | '+y' | '-y' | '+z' | '-z' | 'iso';
+export type Glyph = 'spheres' | 'points';
 
 export interface ClipState {
-  axis: 'off' | 'x' | 'y' | 'z';
-  /** position across the bounds, 0..1 */
+  mode: 'off' | 'plane' | 'slab';
+  /** unit normal of the plane (the side it points to is cut away; `flip` keeps that side instead) */
+  normal: Vec3;
+  /** plane position across the data bounds along the normal, 0..1 */
   fraction: number;
   flip: boolean;
+  /** slab thickness [m] */
+  thickness: number;
+}
+
+export interface InteractionStats {
+  /** frames drawn during the last interaction and their mean interval [ms] (requestAnimationFrame) */
+  frames: number;
+  meanMs: number;
+  /** particles drawn while it lasted */
+  lodPoints: number;
+  /** particles drawn at rest */
+  fullPoints: number;
+}
+
+type PD = ReturnType<typeof vtkPolyData.newInstance>;
+
+/** Point cells [1, i] for n points. */
+function vertCells(n: number) {
+  const cells = new Uint32Array(2 * n);
+  for (let i = 0; i < n; i++) {
+    cells[2 * i] = 1;
+    cells[2 * i + 1] = i;
+  }
+  return vtkCellArray.newInstance({ values: cells });
+}
+
+/** One level of detail: its polydata, colours and the two mappers (spheres, points) that can draw it. */
+class Level {
+  readonly poly: PD = vtkPolyData.newInstance();
+  readonly rgba = vtkDataArray.newInstance({ name: 'rgba', values: new Uint8Array(0), numberOfComponents: 4 });
+  readonly spheres = vtkSphereMapper.newInstance();
+  readonly points = vtkMapper.newInstance();
+  readonly actor = vtkActor.newInstance();
+  n = -1;
+
+  constructor() {
+    this.poly.setPoints(vtkPoints.newInstance({ values: new Float32Array(0), numberOfComponents: 3 } as never));
+    this.poly.getPointData().setScalars(this.rgba);
+    const colour = { scalarVisibility: true, colorByArrayName: 'rgba', colorMode: ColorMode.DIRECT_SCALARS, scalarMode: ScalarMode.USE_POINT_FIELD_DATA };
+    this.spheres.setInputData(this.poly);
+    this.spheres.set(colour);
+    this.points.setInputData(this.poly);
+    this.points.set(colour);
+    this.actor.setMapper(this.spheres);
+    const prop = this.actor.getProperty();
+    prop.setPointSize(2);
+    prop.setAmbient(0.25);
+    prop.setDiffuse(0.8);
+    prop.setSpecular(0.25);
+    prop.setSpecularPower(20);
+  }
+
+  setPoints(pts: Float32Array) {
+    const n = pts.length / 3;
+    this.poly.getPoints().setData(pts, 3);
+    if (n !== this.n) {
+      this.poly.setVerts(vertCells(n));
+      this.n = n;
+    }
+    this.poly.getPoints().modified();
+    this.poly.modified();
+  }
+
+  setColours(bytes: Uint8Array) {
+    if (bytes !== this.rgba.getData()) this.rgba.setData(bytes, 4);
+    this.rgba.modified();
+    this.poly.modified();
+  }
+
+  setGlyph(g: Glyph) {
+    this.actor.setMapper(g === 'spheres' ? this.spheres : this.points);
+  }
+
+  mappers() {
+    return [this.spheres, this.points];
+  }
 }
 
 export class ParticleViewer {
   readonly grw = vtkGenericRenderWindow.newInstance({ background: [0.1, 0.1, 0.12], listenWindowResize: false });
   readonly renderer = this.grw.getRenderer();
   readonly renderWindow = this.grw.getRenderWindow();
-  private polydata = vtkPolyData.newInstance();
-  private mapper = vtkMapper.newInstance();
-  private actor = vtkActor.newInstance();
-  /** the scalar per particle and its RGBA bytes through `table` over `range` */
+  private full = new Level();
+  private lod = new Level();
+  /** every particle of the frame, its scalar, and the visible subset (indices into them; null: all) */
+  private allPts: Float32Array = new Float32Array(0);
   private values: Float32Array = new Float32Array(0);
-  private rgba = vtkDataArray.newInstance({ name: 'rgba', values: new Uint8Array(0), numberOfComponents: 4 });
+  private mask: Uint8Array | null = null;
+  private visible: Uint32Array | null = null;
+  private visPts: Float32Array = new Float32Array(0);
+  private visVals: Float32Array = new Float32Array(0);
+  private lodStride = 1;
+  /** particles drawn while the camera moves; adapted to the measured frame times */
+  lodBudget = 30000;
+  private geometryStale = true;
   private coloursStale = true;
   private hlData = vtkPolyData.newInstance();
   private hlMapper = vtkMapper.newInstance();
   private hlActor = vtkActor.newInstance();
-  /** the highlights are drawn on a layer above the particles (same camera), so no particle hides them */
+  private pickData = vtkPolyData.newInstance();
+  private pickMapper = vtkMapper.newInstance();
+  private pickActor = vtkActor.newInstance();
+  /** highlights are drawn on a layer above the particles (same camera), so no particle hides them */
   private hlRenderer = vtkRenderer.newInstance();
-  private plane = vtkPlane.newInstance();
-  private orientation: ReturnType<typeof vtkOrientationMarkerWidget.newInstance> | null = null;
-  private nPoints = -1;
+  private boxData = vtkPolyData.newInstance();
+  private boxMapper = vtkMapper.newInstance();
+  private boxActor = vtkActor.newInstance();
+  private planes = [vtkPlane.newInstance(), vtkPlane.newInstance()];
+  private overlay: HTMLCanvasElement;
+  private overlayQueued = false;
   private dim = 3;
   private firstData = true;
   private resizeObserver: ResizeObserver;
-  table: Uint8Array = presetTable(PRESETS[0]);
+  private interacting = false;
+  private restTimer: ReturnType<typeof setTimeout> | undefined;
+  private frameTimes: number[] = [];
+  private rafId = 0;
+  glyph: Glyph = 'spheres';
+  radius = 0.001;
+  table: Uint8Array = presetTable(DEFAULT_PRESET);
   range: [number, number] = [0, 1];
   categorical = false;
+  /** when false, the full set is drawn while the camera moves too */
+  lodEnabled = true;
+  showBox = true;
+  /** data bounds (box, clip) and the framing bounds (robust: bodies, not far ejecta) */
   bounds = [0, 1, 0, 1, 0, 1];
-  clip: ClipState = { axis: 'off', fraction: 0.5, flip: false };
+  frameBounds = [0, 1, 0, 1, 0, 1];
+  clip: ClipState = { mode: 'off', normal: [1, 0, 0], fraction: 0.5, flip: false, thickness: 0 };
+  lastInteraction: InteractionStats | null = null;
+  /** called after the camera stopped moving (for the URL) */
+  onCameraEnd: (() => void) | null = null;
 
   constructor(public container: HTMLElement, dim = 3) {
     this.dim = dim;
     this.grw.setContainer(container);
     this.grw.resize();
-    this.polydata.setPoints(vtkPoints.newInstance({ values: new Float32Array(0), numberOfComponents: 3 } as never));
-    this.mapper.setInputData(this.polydata);
-    this.polydata.getPointData().setScalars(this.rgba);
-    this.mapper.set({
-      scalarVisibility: true,
-      colorByArrayName: 'rgba',
-      colorMode: ColorMode.DIRECT_SCALARS,
-      scalarMode: ScalarMode.USE_POINT_FIELD_DATA,
-    });
-    this.actor.setMapper(this.mapper);
-    this.actor.getProperty().setPointSize(2);
-    this.renderer.addActor(this.actor);
+    for (const L of [this.full, this.lod]) this.renderer.addActor(L.actor);
+    this.lod.actor.setVisibility(false);
+
+    this.boxMapper.setInputData(this.boxData);
+    this.boxActor.setMapper(this.boxMapper);
+    this.boxActor.getProperty().setColor(0.55, 0.55, 0.6);
+    this.boxActor.getProperty().setLighting(false);
+    this.boxActor.setPickable(false);
+    this.renderer.addActor(this.boxActor);
 
     this.hlMapper.setInputData(this.hlData);
     this.hlMapper.setScalarVisibility(false);
@@ -126,79 +208,48 @@ export class ParticleViewer {
     this.hlActor.getProperty().setColor(1, 0, 1);
     this.hlActor.getProperty().setPointSize(8);
     this.hlActor.setVisibility(false);
+    this.pickMapper.setInputData(this.pickData);
+    this.pickMapper.setScalarVisibility(false);
+    this.pickActor.setMapper(this.pickMapper);
+    this.pickActor.getProperty().setColor(1, 1, 0);
+    this.pickActor.getProperty().setPointSize(12);
+    this.pickActor.setVisibility(false);
     this.renderWindow.setNumberOfLayers(2);
     this.hlRenderer.setLayer(1);
     this.hlRenderer.setInteractive(false);
     this.hlRenderer.setActiveCamera(this.renderer.getActiveCamera());
     this.hlRenderer.addActor(this.hlActor);
+    this.hlRenderer.addActor(this.pickActor);
     this.renderWindow.addRenderer(this.hlRenderer);
+
+    this.overlay = document.createElement('canvas');
+    this.overlay.className = 'viewer-overlay';
+    this.overlay.setAttribute('aria-hidden', 'true');
+    container.append(this.overlay);
+    this.renderer.getActiveCamera().onModified(() => this.queueOverlay());
 
     this.setInteraction(dim);
     this.resizeObserver = new ResizeObserver(() => {
       this.grw.resize();
-      if (this.nPoints > 0) this.render(); // before the first data there is nothing to draw
+      this.queueOverlay();
+      if (this.full.n > 0) this.render(); // before the first data there is nothing to draw
     });
     this.resizeObserver.observe(container);
   }
 
-  /** Mark the colours stale: `render()` recomputes them once, whatever changed in between. */
-  private recolour() {
-    this.coloursStale = true;
-  }
-
-  /** Recompute the RGBA bytes from the values, the table and the range (reusing the byte array). */
-  private updateColours() {
-    this.coloursStale = false;
-    const old = this.rgba.getData() as Uint8Array;
-    const bytes = mapColours(this.values, this.table, this.range[0], this.range[1], old);
-    if (bytes !== old) this.rgba.setData(bytes, 4);
-    this.rgba.modified();
-    this.polydata.modified();
-  }
-
-  setPreset(name: string) {
-    this.categorical = false;
-    this.table = presetTable(name);
-    this.recolour();
-  }
-
-  setCategorical(range: [number, number]) {
-    this.categorical = true;
-    this.range = range;
-    this.table = categoricalTable(range[0], range[1]);
-    this.recolour();
-  }
-
-  setRange(lo: number, hi: number) {
-    if (lo === this.range[0] && hi === this.range[1]) return;
-    this.range = [lo, hi];
-    this.recolour();
-  }
-
-  setPointSize(px: number) {
-    this.actor.getProperty().setPointSize(px);
-    this.hlActor.getProperty().setPointSize(Math.max(8, 2 * px + 2));
-  }
-
+  // ------------------------------------------------------------------ data and colours
   /** Set the particles: 3D points (padded), one scalar per particle and its colour range. */
   setData(points3: Float32Array, scalars: Float32Array, dim: number, range: [number, number] = this.range) {
-    const n = points3.length / 3;
     this.dim = dim;
-    this.polydata.getPoints().setData(points3, 3);
-    if (n !== this.nPoints) {
-      const cells = new Uint32Array(2 * n);
-      for (let i = 0; i < n; i++) {
-        cells[2 * i] = 1;
-        cells[2 * i + 1] = i;
-      }
-      this.polydata.setVerts(vtkCellArray.newInstance({ values: cells }));
-      this.nPoints = n;
-    }
+    this.allPts = points3;
+    this.values = scalars;
     this.range = [range[0], range[1]];
-    this.setScalars(scalars);
-    this.polydata.getPoints().modified();
-    this.polydata.modified();
+    if (this.mask && this.mask.length !== points3.length / 3) this.mask = null;
+    this.geometryStale = true;
+    this.coloursStale = true;
     this.bounds = bounds3(points3);
+    this.frameBounds = robustBounds(points3);
+    this.updateBox();
     this.updateClip();
     if (this.firstData) {
       this.firstData = false;
@@ -208,7 +259,123 @@ export class ParticleViewer {
 
   setScalars(values: Float32Array) {
     this.values = values;
-    this.recolour();
+    this.coloursStale = true;
+  }
+
+  /** Particles with mask[i] = 0 are hidden (null: all shown). */
+  setMask(mask: Uint8Array | null) {
+    this.mask = mask;
+    this.geometryStale = true;
+    this.coloursStale = true;
+  }
+
+  /** How many particles are shown (after the mask). */
+  visibleCount(): number {
+    return this.visible ? this.visible.length : this.allPts.length / 3;
+  }
+
+  setPreset(name: string) {
+    this.categorical = false;
+    this.table = presetTable(name);
+    this.coloursStale = true;
+  }
+
+  setCategorical(range: [number, number], table?: Uint8Array) {
+    this.categorical = true;
+    this.range = range;
+    this.table = table ?? categoricalTable(range[0], range[1]);
+    this.coloursStale = true;
+  }
+
+  setRange(lo: number, hi: number) {
+    if (lo === this.range[0] && hi === this.range[1]) return;
+    this.range = [lo, hi];
+    this.coloursStale = true;
+  }
+
+  setPointSize(px: number) {
+    for (const L of [this.full, this.lod]) L.actor.getProperty().setPointSize(px);
+    this.hlActor.getProperty().setPointSize(Math.max(8, 2 * px + 2));
+  }
+
+  /** Sphere radius [m]. */
+  setRadius(r: number) {
+    this.radius = r;
+    for (const L of [this.full, this.lod]) L.spheres.setRadius(r);
+  }
+
+  setGlyph(g: Glyph) {
+    this.glyph = g;
+    for (const L of [this.full, this.lod]) L.setGlyph(g);
+  }
+
+  setBoxVisible(on: boolean) {
+    this.showBox = on;
+    this.boxActor.setVisibility(on);
+  }
+
+  /** Compact the visible particles and rebuild the subsample drawn during interaction. */
+  private updateGeometry() {
+    this.geometryStale = false;
+    const n = this.allPts.length / 3;
+    if (this.mask) {
+      let k = 0;
+      for (let i = 0; i < n; i++) if (this.mask[i]) k++;
+      const idx = new Uint32Array(k);
+      const pts = new Float32Array(3 * k);
+      const vals = new Float32Array(k);
+      k = 0;
+      for (let i = 0; i < n; i++) {
+        if (!this.mask[i]) continue;
+        idx[k] = i;
+        pts[3 * k] = this.allPts[3 * i];
+        pts[3 * k + 1] = this.allPts[3 * i + 1];
+        pts[3 * k + 2] = this.allPts[3 * i + 2];
+        k++;
+      }
+      this.visible = idx;
+      this.visPts = pts;
+      this.visVals = vals;
+    } else {
+      this.visible = null;
+      this.visPts = this.allPts;
+      this.visVals = this.values;
+    }
+    this.full.setPoints(this.visPts);
+    const m = this.visPts.length / 3;
+    this.lodStride = Math.max(1, Math.ceil(m / Math.max(1000, this.lodBudget)));
+    if (this.lodStride > 1) {
+      const k = Math.ceil(m / this.lodStride);
+      const pts = new Float32Array(3 * k);
+      for (let j = 0; j < k; j++) {
+        const i = j * this.lodStride;
+        pts[3 * j] = this.visPts[3 * i];
+        pts[3 * j + 1] = this.visPts[3 * i + 1];
+        pts[3 * j + 2] = this.visPts[3 * i + 2];
+      }
+      this.lod.setPoints(pts);
+    }
+  }
+
+  /** Recompute the RGBA bytes of both levels from the values, the table and the range. */
+  private updateColours() {
+    this.coloursStale = false;
+    if (this.visible) {
+      const idx = this.visible;
+      const vals = this.visVals;
+      for (let k = 0; k < idx.length; k++) vals[k] = this.values[idx[k]];
+    } else this.visVals = this.values;
+    const old = this.full.rgba.getData() as Uint8Array;
+    this.full.setColours(mapColours(this.visVals, this.table, this.range[0], this.range[1], old));
+    if (this.lodStride > 1) {
+      const src = new Uint32Array((this.full.rgba.getData() as Uint8Array).buffer);
+      const k = Math.ceil(src.length / this.lodStride);
+      const prev = this.lod.rgba.getData() as Uint8Array;
+      const bytes = prev.length === 4 * k ? prev : new Uint8Array(4 * k);
+      const dst = new Uint32Array(bytes.buffer);
+      for (let j = 0; j < k; j++) dst[j] = src[j * this.lodStride];
+      this.lod.setColours(bytes);
+    }
   }
 
   /**
@@ -218,13 +385,15 @@ export class ParticleViewer {
    */
   warmUp(highlight = false): RenderTiming {
     const one = new Float32Array([0, 0, 0]);
-    this.polydata.getPoints().setData(one, 3);
-    this.polydata.setVerts(vtkCellArray.newInstance({ values: new Uint32Array([1, 0]) }));
-    this.setScalars(new Float32Array([0.5]));
+    this.allPts = one;
+    this.values = new Float32Array([0.5]);
+    this.geometryStale = true;
+    this.coloursStale = true;
+    this.boxActor.setVisibility(false);
     if (highlight) this.setHighlight(one);
     const timing = this.renderSync();
     this.hlActor.setVisibility(false);
-    this.nPoints = 1;
+    this.boxActor.setVisibility(this.showBox);
     return timing;
   }
 
@@ -234,45 +403,128 @@ export class ParticleViewer {
       this.hlActor.setVisibility(false);
       return;
     }
-    const n = points3.length / 3;
     this.hlData.setPoints(vtkPoints.newInstance({ values: points3, numberOfComponents: 3 } as never));
-    const cells = new Uint32Array(2 * n);
-    for (let i = 0; i < n; i++) {
-      cells[2 * i] = 1;
-      cells[2 * i + 1] = i;
-    }
-    this.hlData.setVerts(vtkCellArray.newInstance({ values: cells }));
+    this.hlData.setVerts(vertCells(points3.length / 3));
     this.hlData.modified();
     this.hlActor.setVisibility(true);
   }
 
+  /** Mark the picked particle (yellow); null hides the mark. */
+  setPicked(p: Vec3 | null) {
+    if (!p) {
+      this.pickActor.setVisibility(false);
+      return;
+    }
+    this.pickData.setPoints(vtkPoints.newInstance({ values: new Float32Array(p), numberOfComponents: 3 } as never));
+    this.pickData.setVerts(vertCells(1));
+    this.pickData.modified();
+    this.pickActor.setVisibility(true);
+  }
+
+  private updateBox() {
+    const b = this.bounds;
+    const pts = new Float32Array(24);
+    for (let i = 0; i < 8; i++) {
+      pts[3 * i] = b[i & 1 ? 1 : 0];
+      pts[3 * i + 1] = b[i & 2 ? 3 : 2];
+      pts[3 * i + 2] = b[i & 4 ? 5 : 4];
+    }
+    const edges = [0, 1, 2, 3, 4, 5, 6, 7, 0, 2, 1, 3, 4, 6, 5, 7, 0, 4, 1, 5, 2, 6, 3, 7];
+    const lines = new Uint32Array(36);
+    for (let e = 0; e < 12; e++) lines.set([2, edges[2 * e], edges[2 * e + 1]], 3 * e);
+    this.boxData.setPoints(vtkPoints.newInstance({ values: pts, numberOfComponents: 3 } as never));
+    this.boxData.setLines(vtkCellArray.newInstance({ values: lines }));
+    this.boxData.modified();
+  }
+
+  // ------------------------------------------------------------------ interaction and level of detail
   private setInteraction(dim: number) {
     const interactor = this.grw.getInteractor();
+    let style;
     if (dim === 3) {
-      interactor.setInteractorStyle(vtkInteractorStyleTrackballCamera.newInstance());
-      const axes = vtkAxesActor.newInstance();
-      // enabled by showOrientationMarker() after the first picture: its lit shaders cost ~0.2 s of
-      // software-WebGL compile time, which would otherwise delay that picture
-      this.orientation = vtkOrientationMarkerWidget.newInstance({ actor: axes, interactor });
-      this.orientation.setViewportCorner(vtkOrientationMarkerWidget.Corners.BOTTOM_LEFT);
-      this.orientation.setViewportSize(0.12);
-      this.orientation.setMinPixelSize(60);
-      this.orientation.setMaxPixelSize(110);
+      style = vtkInteractorStyleTrackballCamera.newInstance();
     } else {
       // 2D and 1D runs are flat: pan with the left button, zoom with the wheel or the right button
-      const style = vtkInteractorStyleManipulator.newInstance();
+      style = vtkInteractorStyleManipulator.newInstance();
       style.addMouseManipulator(vtkMouseCameraTrackballPanManipulator.newInstance({ button: 1 }));
       style.addMouseManipulator(vtkMouseCameraTrackballZoomManipulator.newInstance({ button: 3 }));
       style.addMouseManipulator(vtkMouseCameraTrackballZoomManipulator.newInstance({ scrollEnabled: true, dragEnabled: false }));
-      interactor.setInteractorStyle(style);
     }
+    interactor.setInteractorStyle(style);
+    style.onStartInteractionEvent(() => this.startMotion());
+    style.onEndInteractionEvent(() => this.endMotion());
   }
 
-  /** Show the x-y-z axes in the corner (3D runs; a no-op once shown or in 2D). */
-  showOrientationMarker() {
-    if (!this.orientation || this.orientation.getEnabled()) return;
-    this.orientation.setEnabled(true);
+  /** The camera starts moving: draw the subsample, and time the frames. */
+  private startMotion() {
+    if (this.restTimer) clearTimeout(this.restTimer);
+    if (this.interacting) return;
+    this.interacting = true;
+    if (this.lodEnabled && this.lodStride > 1) {
+      this.full.actor.setVisibility(false);
+      this.lod.actor.setVisibility(true);
+    }
+    this.frameTimes = [];
+    let last = performance.now();
+    const tick = () => {
+      const now = performance.now();
+      this.frameTimes.push(now - last);
+      last = now;
+      if (this.interacting) this.rafId = requestAnimationFrame(tick);
+    };
+    this.rafId = requestAnimationFrame(tick);
+  }
+
+  /** The camera stopped: full detail after a short pause (a wheel turn is many short interactions). */
+  private endMotion() {
+    if (this.restTimer) clearTimeout(this.restTimer);
+    this.restTimer = setTimeout(() => this.rest(), 180);
+  }
+
+  private rest() {
+    this.interacting = false;
+    cancelAnimationFrame(this.rafId);
+    const drawn = this.lodEnabled && this.lodStride > 1 ? this.lod.n : this.full.n;
+    const ft = this.frameTimes.slice(1);
+    const mean = ft.length ? ft.reduce((a, b) => a + b, 0) / ft.length : 0;
+    this.lastInteraction = { frames: ft.length, meanMs: mean, lodPoints: drawn, fullPoints: this.full.n };
+    // adapt the subsample to the frame time (aim at ~30 ms a frame)
+    if (this.lodEnabled && ft.length >= 3 && this.lodStride > 1) {
+      const want = Math.round(drawn * Math.min(2, Math.max(0.3, 30 / Math.max(1, mean))));
+      if (Math.abs(want - this.lodBudget) > 0.15 * this.lodBudget) {
+        this.lodBudget = Math.max(2000, want);
+        this.geometryStale = true;
+        this.coloursStale = true;
+      }
+    }
+    this.full.actor.setVisibility(true);
+    this.lod.actor.setVisibility(false);
     this.render();
+    this.onCameraEnd?.();
+  }
+
+  // ------------------------------------------------------------------ camera
+  getCamera(): CameraState {
+    const cam = this.renderer.getActiveCamera();
+    return {
+      position: cam.getPosition() as Vec3,
+      focalPoint: cam.getFocalPoint() as Vec3,
+      viewUp: cam.getViewUp() as Vec3,
+      viewAngle: cam.getViewAngle(),
+      parallel: !!cam.getParallelProjection(),
+      parallelScale: cam.getParallelScale(),
+    };
+  }
+
+  setCamera(c: CameraState, render = true) {
+    const cam = this.renderer.getActiveCamera();
+    cam.setPosition(...c.position);
+    cam.setFocalPoint(...c.focalPoint);
+    cam.setViewUp(...c.viewUp);
+    cam.setParallelProjection(c.parallel);
+    cam.setParallelScale(c.parallelScale);
+    this.renderer.resetCameraClippingRange(this.bounds as never);
+    if (render) this.render();
   }
 
   /** Where a world point is drawn: CSS pixels from the top left of the container (for tests). */
@@ -285,7 +537,7 @@ export class ParticleViewer {
 
   cameraPreset(p: CameraPreset, render = true) {
     const cam = this.renderer.getActiveCamera();
-    const b = this.bounds;
+    const b = this.frameBounds;
     const c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2];
     const dirs: Record<CameraPreset, [number[], number[]]> = {
       '+x': [[1, 0, 0], [0, 0, 1]],
@@ -304,8 +556,9 @@ export class ParticleViewer {
     this.resetCamera(render);
   }
 
-  resetCamera(render = true) {
-    const b = this.bounds.slice();
+  /** Frame the bodies (robust bounds: far ejecta do not count), or every particle with `all`. */
+  resetCamera(render = true, all = false) {
+    const b = (all ? this.bounds : this.frameBounds).slice();
     // a flat cloud (all z equal) has zero depth: give resetCamera a small box (vtk-js#2926)
     const span = Math.max(b[1] - b[0], b[3] - b[2], b[5] - b[4], 1e-12);
     for (let c = 0; c < 3; c++) {
@@ -315,34 +568,93 @@ export class ParticleViewer {
       }
     }
     this.renderer.resetCamera(b as never);
-    this.renderer.resetCameraClippingRange(b as never);
+    this.renderer.resetCameraClippingRange(this.bounds as never);
     if (render) this.render();
   }
 
+  /** Frame the particles shown now (after threshold or fragment isolation). */
+  frameVisible(render = true) {
+    if (this.geometryStale) this.updateGeometry();
+    if (this.visPts.length < 3) return;
+    const keep = this.frameBounds;
+    this.frameBounds = robustBounds(this.visPts);
+    this.resetCamera(render);
+    this.frameBounds = keep;
+  }
+
+  /** Rotate the camera about the focal point (keyboard). */
+  rotate(azimuthDeg: number, elevationDeg: number) {
+    const cam = this.renderer.getActiveCamera();
+    if (azimuthDeg) cam.azimuth(azimuthDeg);
+    if (elevationDeg) {
+      cam.elevation(elevationDeg);
+      cam.orthogonalizeViewUp();
+    }
+    this.renderer.resetCameraClippingRange(this.bounds as never);
+    this.render();
+  }
+
+  zoom(factor: number) {
+    this.renderer.getActiveCamera().zoom(factor);
+    this.renderer.resetCameraClippingRange(this.bounds as never);
+    this.render();
+  }
+
+  // ------------------------------------------------------------------ clipping
   setClip(clip: ClipState) {
-    this.clip = { ...clip };
+    this.clip = { ...clip, normal: [...clip.normal] as Vec3 };
     this.updateClip();
   }
 
-  private updateClip() {
-    const { axis, fraction, flip } = this.clip;
-    this.mapper.removeAllClippingPlanes();
-    this.hlMapper.removeAllClippingPlanes();
-    if (axis === 'off') return;
-    const a = { x: 0, y: 1, z: 2 }[axis];
-    const b = this.bounds;
-    const origin = [0, 0, 0];
-    origin[a] = b[2 * a] + fraction * (b[2 * a + 1] - b[2 * a]);
-    const normal = [0, 0, 0];
-    normal[a] = flip ? 1 : -1;
-    this.plane.setOrigin(origin as never);
-    this.plane.setNormal(normal as never);
-    this.mapper.addClippingPlane(this.plane);
+  /** The clip as a plane in world coordinates (null when off); points with (x−o)·n > 0 are cut. */
+  clipPlane(): ClipPlane | null {
+    const { mode, fraction, flip, thickness } = this.clip;
+    if (mode === 'off') return null;
+    const n = this.clip.normal;
+    const origin = planeInBounds(this.bounds, n, fraction);
+    const normal: Vec3 = flip ? [-n[0], -n[1], -n[2]] : [n[0], n[1], n[2]];
+    return { origin, normal, thickness: mode === 'slab' ? Math.max(thickness, 1e-12) : 0 };
   }
 
+  private updateClip() {
+    const mappers = [...this.full.mappers(), ...this.lod.mappers(), this.hlMapper, this.pickMapper];
+    for (const m of mappers) m.removeAllClippingPlanes();
+    const p = this.clipPlane();
+    if (!p) return;
+    const [a, b] = this.planes;
+    // vtk.js keeps the side where the plane function is >= 0
+    a.setOrigin(p.origin as never);
+    a.setNormal([-p.normal[0], -p.normal[1], -p.normal[2]] as never);
+    const use = [a];
+    if (p.thickness > 0) {
+      b.setOrigin([p.origin[0] - p.thickness * p.normal[0], p.origin[1] - p.thickness * p.normal[1], p.origin[2] - p.thickness * p.normal[2]] as never);
+      b.setNormal(p.normal as never);
+      use.push(b);
+    }
+    for (const m of mappers) for (const pl of use) m.addClippingPlane(pl);
+  }
+
+  // ------------------------------------------------------------------ picking
+  /**
+   * The particle under a point of the view (CSS pixels from its top left): its index into the
+   * frame's arrays, or -1. Hidden (masked) and clipped particles cannot be picked.
+   */
+  pick(sx: number, sy: number): number {
+    if (this.geometryStale) this.updateGeometry();
+    const w = this.container.clientWidth;
+    const h = this.container.clientHeight;
+    const r = this.glyph === 'spheres' ? this.radius : 0;
+    const j = pickPoint(this.getCamera(), this.visPts, w, h, sx, sy, r, 5, this.clipPlane());
+    if (j < 0) return -1;
+    return this.visible ? this.visible[j] : j;
+  }
+
+  // ------------------------------------------------------------------ drawing
   render() {
+    if (this.geometryStale) this.updateGeometry();
     if (this.coloursStale) this.updateColours();
     this.renderWindow.render();
+    this.queueOverlay();
   }
 
   /**
@@ -359,11 +671,43 @@ export class ParticleViewer {
     return { cpuMs: t1 - t0, gpuMs: t2 - t1, totalMs: t2 - t0 };
   }
 
-  /** A PNG of the view with the colour bar, field name and time drawn in. */
-  async screenshot(title: string, unit: string): Promise<string> {
+  private queueOverlay() {
+    if (this.overlayQueued) return;
+    this.overlayQueued = true;
+    requestAnimationFrame(() => {
+      this.overlayQueued = false;
+      this.drawOverlay();
+    });
+  }
+
+  /** The labelled axes (bottom left) and the scale bar (bottom, 3D only at the focal plane). */
+  drawOverlay() {
+    const w = this.container.clientWidth;
+    const h = this.container.clientHeight;
+    const dpr = window.devicePixelRatio || 1;
+    if (this.overlay.width !== Math.round(w * dpr) || this.overlay.height !== Math.round(h * dpr)) {
+      this.overlay.width = Math.round(w * dpr);
+      this.overlay.height = Math.round(h * dpr);
+    }
+    const g = this.overlay.getContext('2d');
+    if (!g) return;
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.clearRect(0, 0, w, h);
+    if (this.full.n <= 1) return;
+    drawAxesAndScale(g, this.getCamera(), w, h, this.dim, 1);
+  }
+
+  /**
+   * A PNG of the view at `size` pixels (default: the view's own) with the title, colour bar, axes
+   * and scale bar drawn in.
+   */
+  async screenshot(title: string, unit: string, size?: [number, number]): Promise<string> {
     this.render();
-    const [p] = this.grw.getRenderWindow().captureImages('image/png');
+    const opts = size ? { size } : {};
+    const [p] = this.renderWindow.captureImages('image/png', opts as never);
     const url = await p;
+    this.grw.resize();
+    this.render();
     const img = new Image();
     await new Promise((res, rej) => {
       img.onload = res;
@@ -384,14 +728,74 @@ export class ParticleViewer {
     g.fillStyle = '#eee';
     g.font = `${14 * scale}px sans-serif`;
     g.fillText(`${title}${unit ? ` [${unit}]` : ''}`, 12 * scale, 22 * scale);
+    // the overlay at the image's size: the scale bar in image pixels (world per pixel scales with 1/height)
+    drawAxesAndScale(g, this.getCamera(), img.width, img.height, this.dim, scale);
     return cv.toDataURL('image/png');
   }
 
+  /** The view's canvas (for the movie recorder). */
+  canvas(): HTMLCanvasElement | null {
+    return this.container.querySelector('canvas:not(.viewer-overlay)');
+  }
+
   dispose() {
+    if (this.restTimer) clearTimeout(this.restTimer);
+    cancelAnimationFrame(this.rafId);
     this.resizeObserver.disconnect();
-    this.orientation?.setEnabled(false);
+    this.overlay.remove();
     this.grw.delete();
   }
+}
+
+/** Axis triad with x, y, z labels in the bottom-left corner and a scale bar next to it. */
+export function drawAxesAndScale(g: CanvasRenderingContext2D, cam: CameraState, w: number, h: number, dim: number, scale: number) {
+  const { right, up, dir } = cameraBasis(cam);
+  const ox = 50 * scale, oy = h - 50 * scale, L = 34 * scale;
+  const axes: { v: Vec3; label: string; colour: string }[] = [
+    { v: [1, 0, 0], label: 'x', colour: '#ff6b6b' },
+    { v: [0, 1, 0], label: 'y', colour: '#6bdc6b' },
+    { v: [0, 0, 1], label: 'z', colour: '#6ba8ff' },
+  ];
+  const shown = axes.slice(0, dim === 1 ? 1 : dim === 2 ? 2 : 3);
+  // far axes first
+  shown.sort((a, b) => b.v[0] * dir[0] + b.v[1] * dir[1] + b.v[2] * dir[2] - (a.v[0] * dir[0] + a.v[1] * dir[1] + a.v[2] * dir[2]));
+  g.lineWidth = 2 * scale;
+  g.font = `bold ${12 * scale}px sans-serif`;
+  g.textAlign = 'center';
+  g.textBaseline = 'middle';
+  for (const a of shown) {
+    const dx = a.v[0] * right[0] + a.v[1] * right[1] + a.v[2] * right[2];
+    const dy = -(a.v[0] * up[0] + a.v[1] * up[1] + a.v[2] * up[2]);
+    g.strokeStyle = a.colour;
+    g.fillStyle = a.colour;
+    g.beginPath();
+    g.moveTo(ox, oy);
+    g.lineTo(ox + L * dx, oy + L * dy);
+    g.stroke();
+    g.fillText(a.label, ox + (L + 9 * scale) * dx, oy + (L + 9 * scale) * dy);
+  }
+  // scale bar: the length of a 1-2-5 world distance at the focal plane
+  const wpp = worldPerPixel(cam, h);
+  const len = scaleBarLength(wpp, 140 * scale);
+  if (len > 0) {
+    const px = len / wpp;
+    const x0 = 110 * scale, y0 = h - 22 * scale;
+    g.strokeStyle = '#e8e8e8';
+    g.fillStyle = '#e8e8e8';
+    g.lineWidth = 2 * scale;
+    g.beginPath();
+    g.moveTo(x0, y0 - 5 * scale);
+    g.lineTo(x0, y0);
+    g.lineTo(x0 + px, y0);
+    g.lineTo(x0 + px, y0 - 5 * scale);
+    g.stroke();
+    g.textAlign = 'center';
+    g.textBaseline = 'bottom';
+    g.font = `${12 * scale}px sans-serif`;
+    g.fillText(formatLength(len) + (dim === 3 && !cam.parallel ? ' (at the focal point)' : ''), x0 + px / 2, y0 - 6 * scale);
+  }
+  g.textAlign = 'start';
+  g.textBaseline = 'alphabetic';
 }
 
 /** A vertical colour bar with ticks (used in the screenshot; the page uses the same drawing). */
@@ -410,7 +814,8 @@ export function drawColourBar(
   g.fillStyle = '#eee';
   g.font = `${11 * scale}px sans-serif`;
   const [lo, hi] = range;
-  const ticks = categorical ? Array.from({ length: Math.round(hi - lo) }, (_, i) => lo + 0.5 + i) : niceTicks(lo, hi, 5);
+  const count = Math.round(hi - lo);
+  const ticks = categorical ? (count <= 12 ? Array.from({ length: count }, (_, i) => lo + 0.5 + i) : []) : niceTicks(lo, hi, 5);
   for (const t of ticks) {
     const ty = y + h - ((t - lo) / (hi - lo)) * h;
     g.fillRect(x + w, ty, 4 * scale, 1);

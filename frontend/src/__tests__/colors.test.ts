@@ -13,7 +13,10 @@ describe('colour ranges', () => {
   });
   it('makes signed fields symmetric about zero', () => {
     expect(computeRange(new Float32Array([-2, 5]), fieldInfo('pressure'))).toEqual([-5, 5]);
-    expect(computeRange(new Float32Array([1, 5]), fieldInfo('pressure'))).toEqual([1, 5]);
+    // one-signed data too: the diverging map's neutral middle stays at zero
+    expect(computeRange(new Float32Array([1, 5]), fieldInfo('pressure'))).toEqual([-5, 5]);
+    expect(computeRange(new Float32Array([-2.4e9, 0]), fieldInfo('pressure'))).toEqual([-2.4e9, 2.4e9]);
+    expect(computeRange(new Float32Array([0, 0]), fieldInfo('pressure'))).toEqual([-0.5, 0.5]);
   });
   it('widens degenerate ranges so the colour map is defined', () => {
     expect(computeRange(new Float32Array([2700, 2700]), fieldInfo('density'))).toEqual([2673, 2727]);

@@ -58,11 +58,27 @@ describe('snapshot decoding', () => {
   });
 
   it('computes min/max when the header has none, ignoring NaN', () => {
-    const buf = encodeSnapshot({ ...meta, n: 3 }, [{ name: 'damage', shape: [3], values: new Float32Array([NaN, 0.5, 0.2]) }]);
+    // hand-built: the header's field entry has no min/max at all (encodeSnapshot would store them),
+    // and a second field has them as null
+    const header = JSON.stringify({
+      n: 3, n_total: 3, dim: 1, time: 0, step: 0, stride: 1,
+      fields: [
+        { name: 'damage', shape: [3], dtype: 'float32', offset: 0, nbytes: 12 },
+        { name: 'pressure', shape: [3], dtype: 'float32', offset: 12, nbytes: 12, min: null, max: null },
+      ],
+    });
+    expect(header).not.toContain('"min":0');
+    const hb = new TextEncoder().encode(header);
+    const start = dataBlockStart(hb.length);
+    const buf = new ArrayBuffer(start + 24);
+    const dv = new DataView(buf);
+    dv.setUint32(0, hb.length, true);
+    new Uint8Array(buf, 4).set(hb);
+    [NaN, 0.5, 0.2, -3, NaN, 8].forEach((v, i) => dv.setFloat32(start + 4 * i, v, true));
     const s = decodeSnapshot(buf);
-    // encodeSnapshot itself stores min/max: strip them by rebuilding via the header
     expect(s.fields.damage.min).toBeCloseTo(0.2);
     expect(s.fields.damage.max).toBeCloseTo(0.5);
+    expect([s.fields.pressure.min, s.fields.pressure.max]).toEqual([-3, 8]);
   });
 
   it('rejects truncated and inconsistent buffers', () => {
