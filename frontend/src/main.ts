@@ -63,6 +63,9 @@ async function route() {
   }
   topbar();
   document.body.dataset.route = path;
+  // a title per view (the job and study views add their names once loaded)
+  const titles: Record<string, string> = { '/login': 'Sign in', '/new': 'New job', '/studies': 'Studies', '/': 'Dashboard' };
+  document.title = `${titles[path] ?? (path.startsWith('/job/') ? 'Job' : path.startsWith('/study/') ? 'Study' : 'Dashboard')} · sphlab`;
   const m = path.match(/^\/job\/([^/]+)$/);
   if (path === '/login') renderLogin(app, params.get('next') || '#/');
   else if (path === '/new') renderNewJob(app, params);

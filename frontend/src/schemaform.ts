@@ -190,8 +190,11 @@ export class SchemaForm {
   }
 
   private row(path: Path, title: string, unit: string, help: string, input: HTMLElement, required = false) {
+    // the label names its control (for screen readers and clicks): the input itself or the first one inside
+    const control = input.matches('input,select,textarea') ? input : input.querySelector('input,select,textarea');
+    if (control && !control.id) control.id = `f-${pathKey(path).replace(/[^A-Za-z0-9_-]/g, '_')}`;
     return h('div.field', { 'data-path': pathKey(path) },
-      h('label', { title: help }, title, required ? h('span.req', ' *') : null, unit ? h('span.unit', ` [${unit}]`) : null),
+      h('label', { title: help, for: control?.id }, title, required ? h('span.req', ' *') : null, unit ? h('span.unit', ` [${unit}]`) : null),
       h('div.input-wrap', input),
       help ? h('div.help', help) : null,
       h('div.field-error'));
@@ -216,7 +219,10 @@ export class SchemaForm {
     } else if (enumVals) {
       const sel = h('select', { id },
         !required || nullable ? h('option', { value: '' }, inherited != null ? `(preset: ${inherited})` : n.default !== undefined && n.default !== null ? `(default: ${n.default})` : '(none)') : null,
-        enumVals.map((v) => h('option', { value: JSON.stringify(v) }, String(v)))) as HTMLSelectElement;
+        enumVals.map((v) => h('option', { value: JSON.stringify(v) }, String(v))),
+        // a value that is not among the choices (a body naming a material that is not defined) stays visible
+        value != null && !enumVals.some((v) => JSON.stringify(v) === JSON.stringify(value))
+          ? h('option', { value: JSON.stringify(value), class: 'invalid-choice' }, `${String(value)} (not defined)`) : null) as HTMLSelectElement;
       sel.value = value === undefined || value === null ? '' : JSON.stringify(value);
       sel.addEventListener('change', () => {
         setAt(this.model, path, sel.value === '' ? undefined : JSON.parse(sel.value));
@@ -325,7 +331,7 @@ export class SchemaForm {
     const value = (getAt(this.model, path) ?? {}) as S;
     const valueSchema = n.additionalProperties as S;
     const entries = Object.keys(value).map((key) => {
-      const keyInput = h('input.key', { type: 'text', value: key, title: 'name used by the bodies' }) as HTMLInputElement;
+      const keyInput = h('input.key', { type: 'text', value: key, title: 'name used by the bodies', 'aria-label': `name of ${title || 'entry'} ${key}` }) as HTMLInputElement;
       keyInput.addEventListener('change', () => {
         const nk = keyInput.value.trim();
         if (!nk || nk === key || nk in value) return;

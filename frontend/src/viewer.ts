@@ -71,6 +71,13 @@ export interface InteractionStats {
 
 type PD = ReturnType<typeof vtkPolyData.newInstance>;
 
+/** Frame time the subsample drawn during camera motion aims at [ms] (20 fps needs 50). */
+const FRAME_GOAL_MS = 30;
+/** Render-size factor while the camera moves (fewer fragments; CSS scales the canvas back up). */
+const MOTION_SCALE = 0.5;
+/** Below this many particles there is no subsample. */
+const LOD_MIN_POINTS = 1000;
+
 /** Point cells [1, i] for n points. */
 function vertCells(n: number) {
   const cells = new Uint32Array(2 * n);
@@ -126,6 +133,8 @@ class Level {
 
   setGlyph(g: Glyph) {
     this.actor.setMapper(g === 'spheres' ? this.spheres : this.points);
+    // flat points are unlit (a point has no normal to light)
+    this.actor.getProperty().setLighting(g === 'spheres');
   }
 
   mappers() {
@@ -148,7 +157,7 @@ export class ParticleViewer {
   private visVals: Float32Array = new Float32Array(0);
   private lodStride = 1;
   /** particles drawn while the camera moves; adapted to the measured frame times */
-  lodBudget = 30000;
+  lodBudget = 20000;
   private geometryStale = true;
   private coloursStale = true;
   private hlData = vtkPolyData.newInstance();
@@ -185,6 +194,10 @@ export class ParticleViewer {
   frameBounds = [0, 1, 0, 1, 0, 1];
   clip: ClipState = { mode: 'off', normal: [1, 0, 0], fraction: 0.5, flip: false, thickness: 0 };
   lastInteraction: InteractionStats | null = null;
+  /** the last synced full frame: particles and milliseconds (the first guess of the subsample) */
+  private lastFull: { n: number; ms: number } | null = null;
+  /** the subsample size was set from measured interaction frames (not only guessed) */
+  private budgetFromMotion = false;
   /** called after the camera stopped moving (for the URL) */
   onCameraEnd: (() => void) | null = null;
 
@@ -192,6 +205,8 @@ export class ParticleViewer {
     this.dim = dim;
     this.grw.setContainer(container);
     this.grw.resize();
+    const cv = container.querySelector('canvas');
+    if (cv) Object.assign(cv.style, { width: '100%', height: '100%' });
     for (const L of [this.full, this.lod]) this.renderer.addActor(L.actor);
     this.lod.actor.setVisibility(false);
 
@@ -343,7 +358,7 @@ export class ParticleViewer {
     }
     this.full.setPoints(this.visPts);
     const m = this.visPts.length / 3;
-    this.lodStride = Math.max(1, Math.ceil(m / Math.max(1000, this.lodBudget)));
+    this.lodStride = Math.max(1, Math.ceil(m / Math.max(LOD_MIN_POINTS, this.lodBudget)));
     if (this.lodStride > 1) {
       const k = Math.ceil(m / this.lodStride);
       const pts = new Float32Array(3 * k);
@@ -455,14 +470,30 @@ export class ParticleViewer {
     style.onEndInteractionEvent(() => this.endMotion());
   }
 
-  /** The camera starts moving: draw the subsample, and time the frames. */
+  /**
+   * The camera starts moving: draw the subsample at half the resolution, and time the frames. The
+   * subsample starts from the cost of the last full frame and shrinks while the frames are slower
+   * than FRAME_GOAL_MS (software WebGL on a loaded machine can be 5x slower than on a quiet one).
+   */
   private startMotion() {
     if (this.restTimer) clearTimeout(this.restTimer);
     if (this.interacting) return;
     this.interacting = true;
-    if (this.lodEnabled && this.lodStride > 1) {
-      this.full.actor.setVisibility(false);
-      this.lod.actor.setVisibility(true);
+    const lod = this.lodEnabled && this.full.n > LOD_MIN_POINTS;
+    if (lod) {
+      if (!this.budgetFromMotion && this.lastFull) {
+        // first guess: a frame of this many particles at full resolution costs about FRAME_GOAL_MS
+        const perPoint = this.lastFull.ms / Math.max(1, this.lastFull.n);
+        this.setLodBudget(FRAME_GOAL_MS / Math.max(1e-6, perPoint));
+      }
+      if (this.geometryStale) this.updateGeometry();
+      if (this.coloursStale) this.updateColours();
+      if (this.lodStride > 1) {
+        this.full.actor.setVisibility(false);
+        this.lod.actor.setVisibility(true);
+      }
+      const [w, h] = (this.grw.getApiSpecificRenderWindow() as unknown as { getSize(): number[] }).getSize();
+      (this.grw.getApiSpecificRenderWindow() as unknown as { setSize(w: number, h: number): void }).setSize(Math.max(1, Math.floor(w * MOTION_SCALE)), Math.max(1, Math.floor(h * MOTION_SCALE)));
     }
     this.frameTimes = [];
     let last = performance.now();
@@ -470,9 +501,28 @@ export class ParticleViewer {
       const now = performance.now();
       this.frameTimes.push(now - last);
       last = now;
+      const ft = this.frameTimes;
+      // too slow: a smaller subsample from the next frame on
+      if (lod && ft.length >= 5 && ft.length % 3 === 2 && this.lodStride > 1) {
+        const recent = ft.slice(-3).reduce((a, b) => a + b, 0) / 3;
+        if (recent > 1.4 * FRAME_GOAL_MS && this.lod.n > LOD_MIN_POINTS) {
+          this.setLodBudget((this.lod.n * FRAME_GOAL_MS) / recent);
+          this.budgetFromMotion = true;
+          this.updateGeometry();
+          this.updateColours();
+        }
+      }
       if (this.interacting) this.rafId = requestAnimationFrame(tick);
     };
     this.rafId = requestAnimationFrame(tick);
+  }
+
+  private setLodBudget(n: number) {
+    const b = Math.round(Math.max(LOD_MIN_POINTS, n));
+    if (Math.abs(b - this.lodBudget) <= 0.1 * this.lodBudget) return;
+    this.lodBudget = b;
+    this.geometryStale = true;
+    this.coloursStale = true;
   }
 
   /** The camera stopped: full detail after a short pause (a wheel turn is many short interactions). */
@@ -484,21 +534,21 @@ export class ParticleViewer {
   private rest() {
     this.interacting = false;
     cancelAnimationFrame(this.rafId);
-    const drawn = this.lodEnabled && this.lodStride > 1 ? this.lod.n : this.full.n;
+    const lod = this.lodEnabled && this.lodStride > 1 && this.lod.actor.getVisibility();
+    const drawn = lod ? this.lod.n : this.full.n;
     const ft = this.frameTimes.slice(1);
     const mean = ft.length ? ft.reduce((a, b) => a + b, 0) / ft.length : 0;
     this.lastInteraction = { frames: ft.length, meanMs: mean, lodPoints: drawn, fullPoints: this.full.n };
-    // adapt the subsample to the frame time (aim at ~30 ms a frame)
-    if (this.lodEnabled && ft.length >= 3 && this.lodStride > 1) {
-      const want = Math.round(drawn * Math.min(2, Math.max(0.3, 30 / Math.max(1, mean))));
-      if (Math.abs(want - this.lodBudget) > 0.15 * this.lodBudget) {
-        this.lodBudget = Math.max(2000, want);
-        this.geometryStale = true;
-        this.coloursStale = true;
-      }
+    // the next interaction's subsample: as many particles as fit the frame goal (at most twice as many)
+    if (lod && ft.length >= 3) {
+      const recent = ft.slice(-Math.min(ft.length, 8));
+      const m = recent.reduce((a, b) => a + b, 0) / recent.length;
+      this.setLodBudget(drawn * Math.min(2, FRAME_GOAL_MS / Math.max(1, m)));
+      this.budgetFromMotion = true;
     }
     this.full.actor.setVisibility(true);
     this.lod.actor.setVisibility(false);
+    this.grw.resize();
     this.render();
     this.onCameraEnd?.();
   }
@@ -572,6 +622,13 @@ export class ParticleViewer {
     if (render) this.render();
   }
 
+  /** Use another view's camera (side-by-side comparison: one camera moves every view). */
+  shareCamera(cam: ReturnType<ParticleViewer['renderer']['getActiveCamera']>) {
+    this.renderer.setActiveCamera(cam);
+    this.hlRenderer.setActiveCamera(cam);
+    cam.onModified(() => this.queueOverlay());
+  }
+
   /** Frame the particles shown now (after threshold or fragment isolation). */
   frameVisible(render = true) {
     if (this.geometryStale) this.updateGeometry();
@@ -594,8 +651,11 @@ export class ParticleViewer {
     this.render();
   }
 
+  /** Zoom in by `factor` (> 1): dolly towards the focal point in perspective (the view angle stays). */
   zoom(factor: number) {
-    this.renderer.getActiveCamera().zoom(factor);
+    const cam = this.renderer.getActiveCamera();
+    if (cam.getParallelProjection()) cam.zoom(factor);
+    else cam.dolly(factor);
     this.renderer.resetCameraClippingRange(this.bounds as never);
     this.render();
   }
@@ -668,6 +728,7 @@ export class ParticleViewer {
     const gl = (this.grw.getApiSpecificRenderWindow() as unknown as { getContext(): WebGL2RenderingContext }).getContext();
     if (gl) gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
     const t2 = performance.now();
+    if (this.full.n > LOD_MIN_POINTS && this.full.actor.getVisibility()) this.lastFull = { n: this.full.n, ms: t2 - t0 };
     return { cpuMs: t1 - t0, gpuMs: t2 - t1, totalMs: t2 - t0 };
   }
 
@@ -779,7 +840,7 @@ export function drawAxesAndScale(g: CanvasRenderingContext2D, cam: CameraState, 
   const len = scaleBarLength(wpp, 140 * scale);
   if (len > 0) {
     const px = len / wpp;
-    const x0 = 110 * scale, y0 = h - 22 * scale;
+    const x0 = 115 * scale, y0 = h - 22 * scale;
     g.strokeStyle = '#e8e8e8';
     g.fillStyle = '#e8e8e8';
     g.lineWidth = 2 * scale;
@@ -789,10 +850,10 @@ export function drawAxesAndScale(g: CanvasRenderingContext2D, cam: CameraState, 
     g.lineTo(x0 + px, y0);
     g.lineTo(x0 + px, y0 - 5 * scale);
     g.stroke();
-    g.textAlign = 'center';
+    g.textAlign = 'left';
     g.textBaseline = 'bottom';
     g.font = `${12 * scale}px sans-serif`;
-    g.fillText(formatLength(len) + (dim === 3 && !cam.parallel ? ' (at the focal point)' : ''), x0 + px / 2, y0 - 6 * scale);
+    g.fillText(formatLength(len) + (dim === 3 && !cam.parallel ? ' (at the focal point)' : ''), x0, y0 - 6 * scale);
   }
   g.textAlign = 'start';
   g.textBaseline = 'alphabetic';

@@ -67,6 +67,9 @@ def test_submit_an_example_through_the_form_and_watch_it_finish(page, live_servi
     page.page.wait_for_selector("#job-progress .progress[data-fraction='1.000']")
     # 1D runs are shown as line plots of the fields along x
     page.page.wait_for_selector("#lineplots .plot-box[data-field='density'] canvas")
+    # the exact Sod solution is drawn over the particles
+    page.page.wait_for_selector("#lineplots[data-reference='exact Sod solution']")
+    assert "exact Sod solution" in page.page.inner_text("#lineplots .plot-box[data-field='density']")
     page.page.wait_for_selector("#plots .plot-box[data-plot='energy'] canvas")
     page.shot("job_sod", full_page=True)
     # the dashboard lists it, done, with its tags
@@ -419,6 +422,9 @@ def test_large_snapshots_load_fast_and_refine(page, live_service, mini_3d_job):
     assert non_background_fraction(scene(img)) > 0.05
     with (page.artifacts / "timings.txt").open("a") as f:
         f.write(f"  1e6 particles: first picture (1e5 subsample) {first:.2f} s after navigation, full set {full:.2f} s\n")
+    # quiet, 1.5 s and 6.5-7.3 s (docs/frontend.md); the bounds leave room for a loaded 2-core machine
+    assert first < 10, f"first (subsampled) picture after {first:.1f} s"
+    assert full < 40, f"full 1e6 picture after {full:.1f} s"
 
 
 def test_study_page_submit_plot_and_click_opens_the_run(page, live_service):

@@ -3,8 +3,8 @@ import { go, onLeave, state } from '../app';
 import { formatCount, formatDuration, formatValue } from '../colors';
 import { debounce, fill, h, progressBar, progressFraction, statusBadge, toast } from '../dom';
 import { on, openStream } from '../events';
-import { linePlot, resizePlots } from '../plot';
-import { seriesQuantities, seriesLine } from '../series';
+import { resizePlots } from '../plot';
+import { renderCompare } from './compare';
 
 interface Column {
   key: string;
@@ -96,12 +96,12 @@ export function renderDashboard(app: HTMLElement, params: URLSearchParams) {
   let total = 0;
   const selected = new Set<string>();
 
-  const q = h('input#search', { type: 'search', placeholder: 'Search name, tags, scenario…', value: filters.q }) as HTMLInputElement;
-  const status = h('select#filter-status', h('option', { value: '' }, 'any status'),
+  const q = h('input#search', { type: 'search', 'aria-label': 'search', placeholder: 'Search name, tags, scenario…', value: filters.q }) as HTMLInputElement;
+  const status = h('select#filter-status', { 'aria-label': 'status' }, h('option', { value: '' }, 'any status'),
     ['queued', 'running', 'succeeded', 'failed', 'cancelled'].map((s) => h('option', { value: s }, s))) as HTMLSelectElement;
   status.value = filters.status;
-  const owner = h('input#filter-owner', { placeholder: 'owner', value: filters.owner, list: 'owners' }) as HTMLInputElement;
-  const tag = h('input#filter-tag', { placeholder: 'tag', value: filters.tag, list: 'tags' }) as HTMLInputElement;
+  const owner = h('input#filter-owner', { 'aria-label': 'owner', placeholder: 'owner', value: filters.owner, list: 'owners' }) as HTMLInputElement;
+  const tag = h('input#filter-tag', { 'aria-label': 'tag', placeholder: 'tag', value: filters.tag, list: 'tags' }) as HTMLInputElement;
   const mine = h('button.small', { onclick: () => { owner.value = state.user?.name ?? ''; changed(); } }, 'mine');
   const ownersList = h('datalist#owners');
   const tagsList = h('datalist#tags');
@@ -205,6 +205,15 @@ export function renderDashboard(app: HTMLElement, params: URLSearchParams) {
       class: `sortable${c.key === sortKey ? ' sorted' : ''}${c.numeric ? ' num' : ''}`,
       title: c.title ?? `sort by ${c.label}`,
       'data-key': c.key,
+      tabindex: 0,
+      'aria-sort': c.key === sortKey ? (sortDir > 0 ? 'ascending' : 'descending') : 'none',
+      onkeydown: (e: KeyboardEvent) => {
+        if (e.key !== 'Enter' && e.key !== ' ') return;
+        e.preventDefault();
+        (e.currentTarget as HTMLElement).click();
+        // the header was redrawn: keep the focus on this column
+        (table.querySelector(`th[data-key='${c.key}']`) as HTMLElement | null)?.focus();
+      },
       onclick: () => {
         if (sortKey === c.key) sortDir = -sortDir;
         else {
@@ -254,48 +263,11 @@ export function renderDashboard(app: HTMLElement, params: URLSearchParams) {
   load();
 
   async function compare() {
-    const ids = [...selected];
     compareBox.hidden = false;
-    fill(compareBox, h('h2', `Comparing ${ids.length} runs`), h('div.muted', 'loading time series…'));
-    const runs = await Promise.all(ids.map(async (id) => {
-      const job = jobs.find((j) => String(j.id) === id)!;
-      try {
-        return { job, series: await api.series(id) };
-      } catch (e) {
-        return { job, series: {} as Record<string, unknown>, error: (e as Error).message };
-      }
-    }));
-    const quantities = seriesQuantities(runs.map((r) => r.series));
-    const pick = h('select#compare-quantity', quantities.map((qq) => h('option', { value: qq.key }, qq.label))) as HTMLSelectElement;
-    const rel = h('input#compare-relative', { type: 'checkbox' }) as HTMLInputElement;
-    const logy = h('input#compare-logy', { type: 'checkbox' }) as HTMLInputElement;
-    const plotBox = h('div.plot-box#compare-plot');
-    const redraw = () => {
-      const qq = quantities.find((x) => x.key === pick.value) ?? quantities[0];
-      if (!qq) {
-        fill(plotBox, h('div.empty', 'These runs have no time series yet.'));
-        return;
-      }
-      const lines = runs.map((r) => seriesLine(r.series, qq, `${r.job.name} (${r.job.owner})`, rel.checked));
-      linePlot(plotBox, lines, {
-        title: `${qq.label}${rel.checked ? ' relative to t = 0' : ''}`,
-        xLabel: 'time [s]',
-        yLabel: rel.checked ? (qq.key === 'total_energy' ? '(E−E0)/|E0|' : 'q / q0') : qq.unit ? `${qq.label} [${qq.unit}]` : qq.label,
-        logY: logy.checked,
-        height: 300,
-      });
-    };
-    pick.addEventListener('change', redraw);
-    rel.addEventListener('change', redraw);
-    logy.addEventListener('change', redraw);
-    fill(compareBox, 
-      h('div.page-head', h('h2', `Comparing ${ids.length} runs`), h('div.spacer'),
-        h('label', 'quantity ', pick), h('label.check', rel, ' relative'), h('label.check', logy, ' log y'),
-        h('button.small', { onclick: () => { compareBox.hidden = true; } }, 'close')),
-      runs.filter((r) => r.error).map((r) => h('div.error', `${r.job.name}: ${r.error}`)),
-      plotBox,
-    );
-    redraw();
-    compareBox.scrollIntoView({ behavior: 'smooth', block: 'start' });
+    try {
+      await renderCompare(compareBox, [...selected]);
+    } catch (e) {
+      fill(compareBox, h('div.error', `Could not compare: ${(e as Error).message}`));
+    }
   }
 }

@@ -20,6 +20,8 @@ type S = Record<string, any>; // eslint-disable-line @typescript-eslint/no-expli
 
 /** Above this many particles the viewer first asks for a subsample, then refines. */
 export const COARSE_PARTICLES = 100_000;
+/** Above this many particles the viewer draws flat points by default (spheres on request). */
+export const SPHERES_MAX = 300_000;
 /** The viewer refines to full resolution up to this many particles. */
 export const MAX_FULL_PARTICLES = 2_000_000;
 
@@ -231,7 +233,9 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
   const autoBtn = h('button.small#range-auto', { title: 'range from the data of each snapshot' }, 'auto range');
   const robustCb = h('input#range-robust', { type: 'checkbox' }) as HTMLInputElement;
   const glyphSel = h('select#glyph', h('option', { value: 'spheres' }, 'lit spheres'), h('option', { value: 'points' }, 'flat points')) as HTMLSelectElement;
-  glyphSel.value = params.get('glyph') === 'points' ? 'points' : 'spheres';
+  // spheres by default; above SPHERES_MAX particles flat points (software WebGL pays per fragment)
+  const defaultGlyph = nTotal > SPHERES_MAX ? 'points' : 'spheres';
+  glyphSel.value = params.get('glyph') === 'points' || params.get('glyph') === 'spheres' ? params.get('glyph')! : defaultGlyph;
   // sphere radius as a multiple of half the particle spacing; point size in pixels for flat points
   const radiusIn = h('input#radius', { type: 'range', min: 0.2, max: 2, step: 0.05, value: Number(params.get('radius')) || 1 }) as HTMLInputElement;
   const radiusLabel = h('span#radius-label');
@@ -365,7 +369,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     if (thrField.value) p.set('thr', `${thrField.value},${thrOp.value},${thrValue.value}`);
     if (Number(isoN.value) > 0) p.set('largest', isoN.value);
     if (selectedFragment != null) p.set('fragment', String(selectedFragment));
-    if (glyphSel.value !== 'spheres') p.set('glyph', glyphSel.value);
+    if (glyphSel.value !== defaultGlyph) p.set('glyph', glyphSel.value);
     if (Number(radiusIn.value) !== 1) p.set('radius', radiusIn.value);
     if (!boxCb.checked) p.set('box', '0');
     if (reframeCb.checked) p.set('reframe', '1');

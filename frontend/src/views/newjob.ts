@@ -22,6 +22,7 @@ function clone<T>(x: T): T {
 }
 
 export async function renderNewJob(app: HTMLElement, params: URLSearchParams) {
+  document.title = 'New job · sphlab';
   app.append(h('div.muted', 'loading the scenario schema…'));
   let schema: S, examples: Example[], presets: Record<string, S>;
   try {
@@ -53,9 +54,9 @@ export async function renderNewJob(app: HTMLElement, params: URLSearchParams) {
     }
   }
 
-  const jobName = h('input#job-name', { type: 'text', placeholder: 'job name (default: scenario name)' }) as HTMLInputElement;
-  const jobTags = h('input#job-tags', { type: 'text', placeholder: 'tags, comma separated' }) as HTMLInputElement;
-  const json = h('textarea#scenario-json', { spellcheck: false, rows: 30 }) as HTMLTextAreaElement;
+  const jobName = h('input#job-name', { type: 'text', 'aria-label': 'job name', placeholder: 'job name (default: scenario name)' }) as HTMLInputElement;
+  const jobTags = h('input#job-tags', { type: 'text', 'aria-label': 'tags', placeholder: 'tags, comma separated' }) as HTMLInputElement;
+  const json = h('textarea#scenario-json', { spellcheck: false, rows: 30, 'aria-label': 'scenario JSON' }) as HTMLTextAreaElement;
   const jsonErr = h('div.error#json-error');
   const planBox = h('div#plan-panel.panel');
   const sketchBox = h('div#scene-sketch');
@@ -80,10 +81,16 @@ export async function renderNewJob(app: HTMLElement, params: URLSearchParams) {
       jsonErr.textContent = '';
       model = m;
       form.setModel(model);
+      if (lastResult) form.showErrors([...(lastResult.errors ?? []), ...(((lastResult as S).limit_errors as ValidateResult['errors']) ?? [])]);
       fill(sketchBox, sceneSketch(model));
       revalidate();
     } catch (e) {
       jsonErr.textContent = `JSON: ${(e as Error).message}`;
+      // the last validation no longer describes this text: say so instead, and nothing can be submitted
+      ctrl?.abort();
+      lastResult = null;
+      fill(summary, h('div.error-summary#json-syntax-summary', h('strong', 'JSON syntax error'), h('div', (e as Error).message)));
+      submit.disabled = true;
     }
   }, 400));
 
@@ -163,7 +170,11 @@ export async function renderNewJob(app: HTMLElement, params: URLSearchParams) {
     }
   });
 
-  // the example gallery
+  // the example gallery: cards are buttons (focusable, Enter or Space picks)
+  const cardKeys = (f: () => void, label: string) => ({
+    onclick: f, tabindex: 0, role: 'button', 'aria-label': label,
+    onkeydown: (e: KeyboardEvent) => { if (e.key === 'Enter' || e.key === ' ') { e.preventDefault(); f(); } },
+  });
   const pick = (name: string, sc: S) => {
     source = name;
     model = clone(sc);
@@ -175,9 +186,9 @@ export async function renderNewJob(app: HTMLElement, params: URLSearchParams) {
     history.replaceState(null, '', name === 'blank' ? '#/new' : `#/new?example=${encodeURIComponent(name)}`);
   };
   const gallery = h('div.gallery#examples',
-    h('div.example.card', { 'data-name': 'blank', class: source === 'blank' ? 'active' : '', onclick: () => pick('blank', BLANK) },
+    h('div.example.card', { 'data-name': 'blank', class: source === 'blank' ? 'active' : '', ...cardKeys(() => pick('blank', BLANK), 'Blank scenario') },
       h('div.ex-sketch', sceneSketch(BLANK, 160, 90)), h('strong', 'Blank'), h('div.small.muted', 'one body, one material: start from scratch')),
-    examples.map((ex) => h('div.example.card', { 'data-name': ex.name, class: source === ex.name ? 'active' : '', title: ex.description, onclick: () => pick(ex.name, ex.scenario) },
+    examples.map((ex) => h('div.example.card', { 'data-name': ex.name, class: source === ex.name ? 'active' : '', title: ex.description, ...cardKeys(() => pick(ex.name, ex.scenario), `example ${ex.title || ex.name}`) },
       h('div.ex-sketch', sceneSketch(ex.scenario, 160, 90)),
       h('strong', ex.title || ex.name),
       h('span.badge.dim', `${(ex.scenario as S).dim ?? '?'}D`),
@@ -187,7 +198,7 @@ export async function renderNewJob(app: HTMLElement, params: URLSearchParams) {
   const tabJson = h('button.tab#tab-json', 'JSON');
   const formPane = h('div.pane#form-pane', form.el);
   const jsonPane = h('div.pane#json-pane', { hidden: true }, h('div.help', 'The same scenario as JSON; edits here update the form.'), json, jsonErr);
-  tabForm.addEventListener('click', () => { tabForm.classList.add('active'); tabJson.classList.remove('active'); formPane.hidden = false; jsonPane.hidden = true; form.setModel(model); });
+  tabForm.addEventListener('click', () => { tabForm.classList.add('active'); tabJson.classList.remove('active'); formPane.hidden = false; jsonPane.hidden = true; form.setModel(model); if (lastResult) showResult(lastResult); });
   tabJson.addEventListener('click', () => { tabJson.classList.add('active'); tabForm.classList.remove('active'); formPane.hidden = true; jsonPane.hidden = false; json.value = JSON.stringify(model, null, 2); });
 
   fill(app, 

@@ -1,0 +1,81 @@
+"""Browser tests of the New-job form and of keyboard and screen-reader basics (Debian chromium)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+UNLABELLED = """() => [...document.querySelectorAll('#app input, #app select, #app textarea')]
+    .filter(el => el.type !== 'hidden' && !(el.labels && el.labels.length) && !el.getAttribute('aria-label') && !el.getAttribute('aria-labelledby'))
+    .map(el => el.id || el.outerHTML.slice(0, 80))"""
+
+
+def test_form_errors_outlines_json_and_sticky_panel(page, live_service):
+    page.login(live_service.admin_token)
+    page.goto("#/new?example=sod_shock_tube")
+    page.page.wait_for_selector("#plan-effects")
+    assert page.page.title() == "New job · sphlab"
+    # every control of the form has an accessible name
+    page.page.click("details[data-group='resolution'] summary")
+    assert page.page.evaluate(UNLABELLED) == []
+    # two field errors at once: both listed and both outlined
+    page.page.click("#tab-json")
+    sc = json.loads(page.page.input_value("#scenario-json"))
+    sc["resolution"]["dx"] = -0.01
+    sc["time"]["t_end"] = -1
+    page.page.fill("#scenario-json", json.dumps(sc, indent=2))
+    page.page.wait_for_selector(".error-summary:has-text('2 problems')", timeout=15_000)
+    page.page.click("#tab-form")
+    # back on the form the outlines are there at once (no new validation needed)
+    assert page.page.is_visible(".field.has-error[data-path='resolution.dx']")
+    assert page.page.is_visible(".field.has-error[data-path='time.t_end']")
+    # a JSON syntax error replaces the stale summary and blocks the submit
+    page.page.click("#tab-json")
+    page.page.fill("#scenario-json", page.page.input_value("#scenario-json")[:-5])
+    page.page.wait_for_selector("#json-syntax-summary", timeout=10_000)
+    assert not page.page.query_selector(".error-summary:has-text('2 problems')")
+    assert page.page.is_disabled("#submit-job")
+    # a body naming a material that is not defined: the drop-down shows the name, not a blank
+    sc = json.loads(json.dumps(sc))
+    sc["resolution"]["dx"], sc["time"]["t_end"] = 0.0025, 0.2
+    sc["bodies"][0]["material"] = "nope"
+    page.page.fill("#scenario-json", json.dumps(sc, indent=2))
+    page.page.wait_for_selector(".error-summary:has-text('nope')", timeout=15_000)
+    page.page.click("#tab-form")
+    sel = "#f-bodies_0_material"
+    assert "nope" in page.page.eval_on_selector(sel, "el => el.options[el.selectedIndex].text")
+    assert page.page.is_visible(".field.has-error[data-path='bodies.0.material']")
+    # the side panel (plan, errors, submit) stays in view while the form scrolls
+    page.page.evaluate("window.scrollTo(0, document.body.scrollHeight)")
+    page.page.wait_for_timeout(200)
+    box = page.page.locator("#submit-job").bounding_box()
+    assert 0 <= box["y"] and box["y"] + box["height"] <= 900, box
+    page.shot("new_job_errors_sticky")
+
+
+def test_keyboard_gallery_sort_headers_and_titles(page, live_service):
+    page.login(live_service.admin_token)
+    page.goto("#/new")
+    page.page.wait_for_selector(".example[data-name='sod_shock_tube']")
+    card = page.page.locator(".example[data-name='sod_shock_tube']")
+    assert card.get_attribute("tabindex") == "0" and card.get_attribute("role") == "button"
+    card.focus()
+    page.page.keyboard.press("Enter")
+    page.page.wait_for_selector(".example.active[data-name='sod_shock_tube']")
+    page.page.wait_for_selector("#plan-effects .chip:has-text('EOS: ideal_gas')")
+    page.goto("#/")
+    page.page.wait_for_selector("#jobs th[data-key='n_particles']")
+    assert page.page.title() == "Dashboard · sphlab"
+    th = page.page.locator("#jobs th[data-key='n_particles']")
+    assert th.get_attribute("tabindex") == "0"
+    th.focus()
+    page.page.keyboard.press("Enter")
+    page.page.wait_for_selector("#jobs th.sorted[data-key='n_particles']")
+    assert page.page.get_attribute("#jobs th[data-key='n_particles']", "aria-sort") == "descending"
+    # the focus stays on the header: Enter again reverses
+    page.page.keyboard.press("Enter")
+    page.page.wait_for_selector("#jobs th[data-key='n_particles'][aria-sort='ascending']")
+    assert page.page.evaluate(UNLABELLED) == []
