@@ -73,10 +73,17 @@ type PD = ReturnType<typeof vtkPolyData.newInstance>;
 
 /** Frame time the subsample drawn during camera motion aims at [ms] (20 fps needs 50). */
 const FRAME_GOAL_MS = 30;
-/** Render-size factor while the camera moves (fewer fragments; CSS scales the canvas back up). */
-const MOTION_SCALE = 0.5;
+/**
+ * Render-size factor while the camera moves: CSS scales the canvas back up. With software WebGL the
+ * canvas size sets a fixed cost per frame (clear, copy to the compositor): an empty 1092 × 560 frame
+ * takes 2-3 display frames on a loaded 2-core machine, at 0.33 of that size one.
+ */
+const MOTION_SCALE = 0.4;
 /** Below this many particles there is no subsample. */
 const LOD_MIN_POINTS = 1000;
+/** The axes and scale-bar canvas (bottom left) [CSS px]. */
+const OVERLAY_W = 300;
+const OVERLAY_H = 110;
 
 /** Point cells [1, i] for n points. */
 function vertCells(n: number) {
@@ -182,6 +189,8 @@ export class ParticleViewer {
   private frameTimes: number[] = [];
   private rafId = 0;
   glyph: Glyph = 'spheres';
+  private picked: Vec3 | null = null;
+  private ring = document.createElement('div');
   radius = 0.001;
   table: Uint8Array = presetTable(DEFAULT_PRESET);
   range: [number, number] = [0, 1];
@@ -226,8 +235,8 @@ export class ParticleViewer {
     this.pickMapper.setInputData(this.pickData);
     this.pickMapper.setScalarVisibility(false);
     this.pickActor.setMapper(this.pickMapper);
-    this.pickActor.getProperty().setColor(1, 1, 0);
-    this.pickActor.getProperty().setPointSize(12);
+    this.pickActor.getProperty().setColor(1, 1, 1);
+    this.pickActor.getProperty().setPointSize(4);
     this.pickActor.setVisibility(false);
     this.renderWindow.setNumberOfLayers(2);
     this.hlRenderer.setLayer(1);
@@ -240,7 +249,10 @@ export class ParticleViewer {
     this.overlay = document.createElement('canvas');
     this.overlay.className = 'viewer-overlay';
     this.overlay.setAttribute('aria-hidden', 'true');
-    container.append(this.overlay);
+    Object.assign(this.overlay.style, { width: `${OVERLAY_W}px`, height: `${OVERLAY_H}px` });
+    this.ring.className = 'pick-ring';
+    this.ring.style.display = 'none';
+    container.append(this.overlay, this.ring);
     this.renderer.getActiveCamera().onModified(() => this.queueOverlay());
 
     this.setInteraction(dim);
@@ -404,12 +416,19 @@ export class ParticleViewer {
     this.values = new Float32Array([0.5]);
     this.geometryStale = true;
     this.coloursStale = true;
-    this.boxActor.setVisibility(false);
+    this.bounds = [-1, 1, -1, 1, -1, 1];
+    this.updateBox(); // the box's line shader too
+    this.boxActor.setVisibility(true);
     if (highlight) this.setHighlight(one);
+    // both glyphs: the first real frame may use either
+    const glyph = this.glyph;
+    this.setGlyph(glyph === 'spheres' ? 'points' : 'spheres');
+    const first = this.renderSync();
+    this.setGlyph(glyph);
     const timing = this.renderSync();
     this.hlActor.setVisibility(false);
     this.boxActor.setVisibility(this.showBox);
-    return timing;
+    return { cpuMs: first.cpuMs + timing.cpuMs, gpuMs: first.gpuMs + timing.gpuMs, totalMs: first.totalMs + timing.totalMs };
   }
 
   /** Highlight particles (e.g. the ones a diagnostic names) as large magenta points. */
@@ -424,8 +443,10 @@ export class ParticleViewer {
     this.hlActor.setVisibility(true);
   }
 
-  /** Mark the picked particle (yellow); null hides the mark. */
+  /** Mark the picked particle (a white ring on the overlay, whatever the colour map); null hides it. */
   setPicked(p: Vec3 | null) {
+    this.picked = p;
+    this.queueOverlay();
     if (!p) {
       this.pickActor.setVisibility(false);
       return;
@@ -639,6 +660,11 @@ export class ParticleViewer {
     this.frameBounds = keep;
   }
 
+  /** A world length in CSS pixels at the focal point. */
+  radiusPixels(r: number): number {
+    return r / worldPerPixel(this.getCamera(), Math.max(1, this.container.clientHeight));
+  }
+
   /** Rotate the camera about the focal point (keyboard). */
   rotate(azimuthDeg: number, elevationDeg: number) {
     const cam = this.renderer.getActiveCamera();
@@ -741,10 +767,14 @@ export class ParticleViewer {
     });
   }
 
-  /** The labelled axes (bottom left) and the scale bar (bottom, 3D only at the focal plane). */
+  /**
+   * The labelled axes and the scale bar (bottom left, on a small canvas: a full-size 2D canvas
+   * redrawn every frame costs as much as the particles while the camera moves), and the ring
+   * around the picked particle (a positioned element).
+   */
   drawOverlay() {
-    const w = this.container.clientWidth;
-    const h = this.container.clientHeight;
+    const w = OVERLAY_W;
+    const h = OVERLAY_H;
     const dpr = window.devicePixelRatio || 1;
     if (this.overlay.width !== Math.round(w * dpr) || this.overlay.height !== Math.round(h * dpr)) {
       this.overlay.width = Math.round(w * dpr);
@@ -754,8 +784,12 @@ export class ParticleViewer {
     if (!g) return;
     g.setTransform(dpr, 0, 0, dpr, 0, 0);
     g.clearRect(0, 0, w, h);
+    if (this.picked) {
+      const [x, y] = this.toScreen(...this.picked);
+      Object.assign(this.ring.style, { left: `${x}px`, top: `${y}px`, display: 'block' });
+    } else this.ring.style.display = 'none';
     if (this.full.n <= 1) return;
-    drawAxesAndScale(g, this.getCamera(), w, h, this.dim, 1);
+    drawAxesAndScale(g, this.getCamera(), w, h, this.dim, 1, this.container.clientHeight);
   }
 
   /**
@@ -804,12 +838,14 @@ export class ParticleViewer {
     cancelAnimationFrame(this.rafId);
     this.resizeObserver.disconnect();
     this.overlay.remove();
+    this.ring.remove();
     this.grw.delete();
   }
 }
 
 /** Axis triad with x, y, z labels in the bottom-left corner and a scale bar next to it. */
-export function drawAxesAndScale(g: CanvasRenderingContext2D, cam: CameraState, w: number, h: number, dim: number, scale: number) {
+export function drawAxesAndScale(g: CanvasRenderingContext2D, cam: CameraState, w: number, h: number, dim: number, scale: number, viewH = h) {
+  void w;
   const { right, up, dir } = cameraBasis(cam);
   const ox = 50 * scale, oy = h - 50 * scale, L = 34 * scale;
   const axes: { v: Vec3; label: string; colour: string }[] = [
@@ -836,7 +872,7 @@ export function drawAxesAndScale(g: CanvasRenderingContext2D, cam: CameraState, 
     g.fillText(a.label, ox + (L + 9 * scale) * dx, oy + (L + 9 * scale) * dy);
   }
   // scale bar: the length of a 1-2-5 world distance at the focal plane
-  const wpp = worldPerPixel(cam, h);
+  const wpp = worldPerPixel(cam, viewH);
   const len = scaleBarLength(wpp, 140 * scale);
   if (len > 0) {
     const px = len / wpp;

@@ -65,7 +65,8 @@ def test_particles_are_lit_spheres_with_a_radius_in_metres_and_points_as_fallbac
     page.login(live_service.admin_token)
     # a range above every value: one flat colour for every particle; no bounding box (grey lines)
     _open(page, jid, "field=damage&range=5,6&box=0")
-    assert page.page.input_value("#glyph") == "spheres"
+    # auto: spheres here (a radius of several pixels)
+    assert page.page.input_value("#glyph") == "auto" and page.page.get_attribute("#viewer", "data-glyph") == "spheres"
     # 1.5 mm spacing: the radius is half of it at the slider's 1
     assert "750 µm" in page.page.inner_text("#radius-label"), page.page.inner_text("#radius-label")
     spheres = pixels(page.shot("viewer_spheres_flat_colour", "#viewer"))
@@ -294,7 +295,7 @@ def test_click_a_particle_shows_every_field_with_units_and_its_fragment(page, li
     assert num(row("damage")) == pytest.approx(float(arr["damage"][j]), rel=2e-3, abs=1e-4)
     frag = row("fragment")
     assert "#" in frag or "debris" in frag, frag
-    # a yellow mark where the particle is: the pixels that changed (outside the info panel) sit around it
+    # a white ring where the particle is: the pixels that changed (outside the info panel) sit around it
     img = pixels(page.page.locator("#viewer").screenshot())
     changed = np.abs(img - img_before).sum(axis=2) > 60
     ib = page.page.locator("#pick-info").bounding_box()
@@ -303,7 +304,8 @@ def test_click_a_particle_shows_every_field_with_units_and_its_fragment(page, li
     changed[:40] = False  # the info bar's load time
     ys, xs = np.nonzero(changed)
     assert len(xs) > 10 and abs(xs.mean() - sx) < 6 and abs(ys.mean() - sy) < 6, (len(xs), xs.mean(), ys.mean(), sx, sy)
-    assert (img[changed][:, 2] < 100).mean() > 0.5, "the mark is not yellow"
+    assert (img[changed].min(axis=1) > 200).mean() > 0.3, "the mark is not white"
+    assert np.hypot(xs - sx, ys - sy).max() < 20, "pixels changed away from the particle"
     # a click on the background clears it
     page.page.mouse.click(box["x"] + 15, box["y"] + box["height"] - 15)
     page.page.wait_for_selector("#pick-info", state="hidden")

@@ -22,6 +22,8 @@ type S = Record<string, any>; // eslint-disable-line @typescript-eslint/no-expli
 export const COARSE_PARTICLES = 100_000;
 /** Above this many particles the viewer draws flat points by default (spheres on request). */
 export const SPHERES_MAX = 300_000;
+/** Auto draws points where a sphere's radius would be smaller than this [CSS px] at the framed view. */
+export const MIN_SPHERE_PX = 1.5;
 /** The viewer refines to full resolution up to this many particles. */
 export const MAX_FULL_PARTICLES = 2_000_000;
 
@@ -232,10 +234,10 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
   presetSel.value = preset();
   const autoBtn = h('button.small#range-auto', { title: 'range from the data of each snapshot' }, 'auto range');
   const robustCb = h('input#range-robust', { type: 'checkbox' }) as HTMLInputElement;
-  const glyphSel = h('select#glyph', h('option', { value: 'spheres' }, 'lit spheres'), h('option', { value: 'points' }, 'flat points')) as HTMLSelectElement;
-  // spheres by default; above SPHERES_MAX particles flat points (software WebGL pays per fragment)
-  const defaultGlyph = nTotal > SPHERES_MAX ? 'points' : 'spheres';
-  glyphSel.value = params.get('glyph') === 'points' || params.get('glyph') === 'spheres' ? params.get('glyph')! : defaultGlyph;
+  // auto: lit spheres, unless there are more than SPHERES_MAX particles (software WebGL pays per
+  // fragment) or a sphere would be drawn smaller than MIN_SPHERE_PX (it would vanish between pixels)
+  const glyphSel = h('select#glyph', h('option', { value: 'auto' }, 'auto'), h('option', { value: 'spheres' }, 'lit spheres'), h('option', { value: 'points' }, 'flat points')) as HTMLSelectElement;
+  glyphSel.value = ['points', 'spheres'].includes(params.get('glyph') ?? '') ? params.get('glyph')! : 'auto';
   // sphere radius as a multiple of half the particle spacing; point size in pixels for flat points
   const radiusIn = h('input#radius', { type: 'range', min: 0.2, max: 2, step: 0.05, value: Number(params.get('radius')) || 1 }) as HTMLInputElement;
   const radiusLabel = h('span#radius-label');
@@ -369,7 +371,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     if (thrField.value) p.set('thr', `${thrField.value},${thrOp.value},${thrValue.value}`);
     if (Number(isoN.value) > 0) p.set('largest', isoN.value);
     if (selectedFragment != null) p.set('fragment', String(selectedFragment));
-    if (glyphSel.value !== defaultGlyph) p.set('glyph', glyphSel.value);
+    if (glyphSel.value !== 'auto') p.set('glyph', glyphSel.value);
     if (Number(radiusIn.value) !== 1) p.set('radius', radiusIn.value);
     if (!boxCb.checked) p.set('box', '0');
     if (reframeCb.checked) p.set('reframe', '1');
@@ -422,11 +424,14 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
   });
   const applyGlyph = () => {
     if (!viewer) return;
-    viewer.setGlyph(glyphSel.value as 'spheres' | 'points');
-    viewer.setPointSize(Number(pointSize.value));
     const r = (Number(radiusIn.value) * dx) / 2;
     radiusLabel.textContent = `${formatLength(r)} (${radiusIn.value} × dx/2)`;
     viewer.setRadius(r * shownStrideScale);
+    let g = glyphSel.value as 'auto' | 'spheres' | 'points';
+    if (g === 'auto') g = nTotal > SPHERES_MAX || viewer.radiusPixels(r * shownStrideScale) < MIN_SPHERE_PX ? 'points' : 'spheres';
+    viewer.setGlyph(g);
+    viewer.setPointSize(Number(pointSize.value));
+    viewBox.dataset.glyph = g;
   };
   glyphSel.addEventListener('change', () => { applyGlyph(); redraw(); });
   radiusIn.addEventListener('input', () => { applyGlyph(); redraw(); });
@@ -715,7 +720,6 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
       shownMp = mp;
       shownStride = fr.header.stride || 1;
       shownStrideScale = Math.pow(shownStride, 1 / dim);
-      applyGlyph();
       viewer.setData(pts, scalars, dim, range);
       // threshold and fragment isolation hide particles
       let mask: Uint8Array | null = null;
@@ -744,6 +748,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
         viewer.setCamera({ position: [c[0], c[1], c[2]], focalPoint: [c[3], c[4], c[5]], viewUp: [c[6], c[7], c[8]], parallelScale: c[9], parallel: dim < 3, viewAngle: 30 }, false);
         urlCamera = null;
       } else if (reframeCb.checked) viewer.resetCamera(false);
+      applyGlyph(); // after the camera: auto picks points where spheres would be under a pixel
       // the particles a diagnostic names (indices into the full set; present when i % stride == 0)
       if (flagged().length && highlightCb.checked) {
         const stride = fr.header.stride || 1;
