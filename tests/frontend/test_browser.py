@@ -206,7 +206,10 @@ def test_follow_live_shows_new_snapshots_while_the_job_runs(page, live_service):
     page.page.wait_for_selector(".job-head .badge[data-status=succeeded]", timeout=120_000)
     page.page.wait_for_selector("#job-progress .progress[data-fraction='1.000']")
     done = live_service.wait_status(job["id"], {"succeeded"})
-    page.page.wait_for_function(f"document.querySelector('#viewer').dataset.frame === '{done['n_snapshots'] - 1}'", timeout=30_000)
+    try:
+        page.page.wait_for_function(f"document.querySelector('#viewer').dataset.frame === '{done['n_snapshots'] - 1}'", timeout=30_000)
+    except Exception as exc:  # say where the view is instead
+        raise AssertionError(f"{_viewer_state(page)}; info: {page.page.inner_text('#viewer-info')}; n_snapshots {done['n_snapshots']}") from exc
     assert _viewer_state(page)["last"] == done["n_snapshots"] - 1
     page.shot("live_follow_done", "#viewer")
 

@@ -32,6 +32,8 @@ type Child = Parameters<typeof h>[2];
 /** Colour by fragment: labels computed in the browser (fragments.ts) from these fields. */
 const FRAGMENT_FIELD: FieldInfo = { key: 'fragment', label: 'Fragment', unit: '', request: 'fragment', categorical: true };
 const FRAGMENT_INPUTS = ['position', 'damage', 'mass', 'velocity', 'smoothing_length'];
+/** The scenario schema's default of output.fragment_linking_length. */
+const FRAGMENT_LINK_DEFAULT = 1.0;
 /** Shown for a picked particle besides the colour fields. */
 const PICK_EXTRA: FieldInfo[] = [
   { key: 'velocity', label: 'Velocity', unit: 'm/s', request: 'velocity' },
@@ -535,7 +537,9 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
         const pos = padTo3D(fr.fields.position.values, n, fr.fields.position.components);
         const hl = fr.fields.smoothing_length.values;
         const stride = fr.header.stride || 1;
-        const link = median(hl) * Math.pow(stride, 1 / dim);
+        // the worker's rule: output.fragment_linking_length (in units of the median h) × median h
+        const factor = Number((job.scenario as S)?.output?.fragment_linking_length) || FRAGMENT_LINK_DEFAULT;
+        const link = factor * median(hl) * Math.pow(stride, 1 / dim);
         const v = fr.fields.velocity;
         const res = findFragments(pos, fr.fields.mass.values, v.values, v.components, fr.fields.damage.values, link);
         return { ...res, stride };
@@ -552,7 +556,7 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     const top = res.fragments.slice(0, 15);
     const M = res.totalMass || 1;
     fill(fragBoxView,
-      h('div.plot-title', `Fragments at t = ${formatValue(snaps[current]?.time ?? 0, 4)} s: ${res.fragments.length} (friends-of-friends, damage < 1, linking length the median h)`),
+      h('div.plot-title', `Fragments at t = ${formatValue(snaps[current]?.time ?? 0, 4)} s: ${res.fragments.length} (friends-of-friends, damage < 1, linking length ${formatValue(Number((job.scenario as S)?.output?.fragment_linking_length) || FRAGMENT_LINK_DEFAULT)} × the median h)`),
       h('table.frag-table',
         h('thead', h('tr', h('th', 'rank'), h('th', 'particles'), h('th', 'mass [kg]'), h('th', 'of the total'), h('th', 'speed [m/s]'))),
         h('tbody', top.map((f) => h('tr', {
@@ -1034,6 +1038,13 @@ export async function renderJob(app: HTMLElement, id: string, params: URLSearchP
     closeStream();
     await refresh();
     await loadSnapshots(follow.checked);
+    // the end can be announced before the last snapshots are listed (and their events are lost with
+    // the stream): list again until the job's snapshot count is reached
+    const want = Number((job as S).n_snapshots);
+    for (let i = 0; i < 20 && Number.isFinite(want) && snaps.length < want && !disposed; i++) {
+      await new Promise((r) => setTimeout(r, 500));
+      await loadSnapshots(follow.checked);
+    }
     // a run that tripped a guard: go to the snapshot nearest the trip, where the flagged particles are drawn
     const tDiag = job.diagnostic?.time;
     if (tDiag != null && flagged().length && snaps.length) await show(nearest(tDiag));
