@@ -79,3 +79,33 @@ def test_keyboard_gallery_sort_headers_and_titles(page, live_service):
     page.page.keyboard.press("Enter")
     page.page.wait_for_selector("#jobs th[data-key='n_particles'][aria-sort='ascending']")
     assert page.page.evaluate(UNLABELLED) == []
+
+
+def test_study_form_writes_a_valid_study(page, live_service):
+    from sphcore.study import Study, n_runs
+
+    page.login(live_service.admin_token)
+    page.goto("#/studies")
+    page.page.wait_for_selector("#sf-base option[value='sod_shock_tube']", state="attached")
+    assert page.page.title() == "Studies · sphlab"
+    page.page.select_option("#sf-base", "sod_shock_tube")
+    page.page.fill("#sf-name", "sod dx and kernel")
+    page.page.fill("#sf-dx", "0.005, 0.0025")
+    page.page.check("input[data-axis='kernel'][value='wendland_c2']")
+    page.page.check("input[data-axis='kernel'][value='cubic_spline']")
+    page.page.wait_for_selector("#sf-runs:has-text('4 runs')")
+    assert page.page.is_enabled("#study-from-form")
+    # a bad list is named, and blocks the hand-over
+    page.page.fill("#sf-courant", "0.3, x")
+    page.page.wait_for_selector("#sf-runs .error:has-text('not a list of numbers')")
+    assert page.page.is_disabled("#study-from-form")
+    page.page.fill("#sf-courant", "")
+    page.page.wait_for_selector("#sf-runs:not(:has(.error))")
+    page.page.click("#study-from-form")
+    spec = json.loads(page.page.input_value("#study-editor"))
+    assert spec["axes"] == {"dx": [0.005, 0.0025], "kernel": ["cubic_spline", "wendland_c2"]}
+    assert spec["name"] == "sod dx and kernel" and spec["base"]["reference"] == "sod_shock_tube"
+    # the backend's own model accepts it, with the run count the form showed
+    assert n_runs(Study.model_validate(spec)) == 4
+    assert page.page.evaluate(UNLABELLED) == []
+    page.shot("study_form", full_page=True)

@@ -4,13 +4,17 @@ import { go, onLeave } from '../app';
 import { formatDuration, formatValue } from '../colors';
 import { fill, h, statusBadge, toast } from '../dom';
 import { errorCostPlot } from '../studyplot';
+import { studyForm } from '../studyform';
 
 const fmt = (v: unknown, digits = 3) => (typeof v === 'number' && Number.isFinite(v) ? formatValue(v, digits) : '–');
 
 export function renderStudies(app: HTMLElement) {
   const list = h('div.table-wrap#study-list');
-  const editor = h('textarea#study-editor', { rows: 18, spellcheck: false, style: { width: '100%', fontFamily: 'monospace' } }) as HTMLTextAreaElement;
-  const pick = h('select#study-example') as HTMLSelectElement;
+  const editor = h('textarea#study-editor', { rows: 18, spellcheck: false, 'aria-label': 'study JSON', style: { width: '100%', fontFamily: 'monospace' } }) as HTMLTextAreaElement;
+  const pick = h('select#study-example', { 'aria-label': 'example study' }) as HTMLSelectElement;
+  const formBox = h('div#study-form-box');
+  const fromForm = h('button#study-from-form', { type: 'button', disabled: true, title: 'put the form\'s study into the JSON editor' }, 'Use the form ↓') as HTMLButtonElement;
+  let formSpec: unknown = null;
   const msg = h('div#study-msg');
   let examples: { name: string; title: string; study: Record<string, unknown> }[] = [];
 
@@ -51,6 +55,8 @@ export function renderStudies(app: HTMLElement) {
     list,
     h('div.panel',
       h('h2', 'New study'),
+      h('h3', 'Form'), formBox, h('div.toolbar', fromForm),
+      h('h3', 'JSON'),
       h('div.toolbar', h('label', 'example ', pick), h('div.spacer'), h('button.primary#submit-study', { onclick: submit }, 'Submit study')),
       editor, msg),
   );
@@ -58,6 +64,13 @@ export function renderStudies(app: HTMLElement) {
     const ex = examples.find((x) => x.name === pick.value);
     if (ex) editor.value = JSON.stringify(ex.study, null, 2);
   });
+  fromForm.addEventListener('click', () => { if (formSpec) editor.value = JSON.stringify(formSpec, null, 2); });
+  api.examples().then((ex) => {
+    fill(formBox, studyForm(ex, (spec, _runs, problems) => {
+      formSpec = spec;
+      fromForm.disabled = problems.length > 0;
+    }));
+  }).catch(() => fill(formBox, h('div.muted', 'no examples to start from')));
   api.studyExamples().then((ex) => {
     examples = ex;
     fill(pick, ex.map((x) => h('option', { value: x.name }, x.title)));
