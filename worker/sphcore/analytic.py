@@ -321,6 +321,17 @@ def sedov_radius(E: float, rho: float, t: float, dim: int = 3, gamma: float = 1.
 
 # =============================================================================================
 # shock Hugoniots and planar impacts
+def _bisect(f, lo: float, hi: float, steps: int = 200) -> float:
+    """A root of f in [lo, hi] (f(lo) and f(hi) of opposite signs) by bisection to round-off."""
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if f(lo) * f(mid) <= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
 def hugoniot_pressure(eos, rho0: float, up: float, e0: float = 0.0) -> tuple[float, float]:
     """(p, U_s) behind a steady shock that sets material at rest (p = 0, rho0, e0) moving at ``up``.
 
@@ -337,13 +348,7 @@ def hugoniot_pressure(eos, rho0: float, up: float, e0: float = 0.0) -> tuple[flo
     lo, hi = 1.001 * up, 100.0 * up + 10.0 * c0
     if f(lo) * f(hi) > 0.0:
         raise ValueError(f"hugoniot_pressure: no shock speed in [{lo:g}, {hi:g}] m/s for up = {up:g} m/s")
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if f(lo) * f(mid) <= 0.0:
-            hi = mid
-        else:
-            lo = mid
-    us = 0.5 * (lo + hi)
+    us = _bisect(f, lo, hi)
     return rho0 * us * up, us
 
 
@@ -355,14 +360,7 @@ def impedance_match(flyer, target, v: float) -> dict:
     def g(u):
         return hugoniot_pressure(*target, u)[0] - hugoniot_pressure(*flyer, v - u)[0]
 
-    lo, hi = 1e-3 * v, (1.0 - 1e-3) * v
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if g(lo) * g(mid) <= 0.0:
-            hi = mid
-        else:
-            lo = mid
-    u = 0.5 * (lo + hi)
+    u = _bisect(g, 1e-3 * v, (1.0 - 1e-3) * v)
     p, us_t = hugoniot_pressure(*target, u)
     _, us_f = hugoniot_pressure(*flyer, v - u)
     return {"u": u, "p": p, "shock_speed_target": us_t, "shock_speed_flyer": us_f}
