@@ -137,16 +137,10 @@ class Simulation:
         return [self.arrays[k] for k in MATERIAL_ARRAYS]
 
     def evaluate(self) -> float:
-        """The right-hand side at the current state (fills p, cs, derivatives); returns dt.
-
-        With variable h the continuity's grad-h term reads the neighbours' dh/dt of the previous evaluation
-        (codegen._pair_continuity); on a fresh or restored state a second evaluation takes them from this one."""
+        """One right-hand side at the current state (fills p, cs, derivatives); returns dt."""
         self.rates_current = True
-        args = (self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
         try:
-            if self.plan.variable_h:
-                self.mod.evaluate(*args)
-            return self.mod.evaluate(*args)
+            return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
         except Exception as exc:  # raised inside the compiled right-hand side
             raise StepError(exc, 0) from exc
 
@@ -370,8 +364,6 @@ def setup(sc: Scenario) -> Simulation:
         a[k] = np.zeros((n, D))
     if plan.variable_h:
         a["dhdt"], a["h0"], a["f_dhdt"] = z1(), z1(), z1()
-        if "omg" in _state_arrays(plan):
-            a["omg"] = z1()  # the symmetric pass's sum of dW/dh (codegen._pair_continuity)
     if plan.strength:
         a["S"] = np.ascontiguousarray(ps.S)
         for k in ("tau", "gradv", "dSdt", "S0", "f_dSdt"):
