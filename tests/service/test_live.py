@@ -189,7 +189,7 @@ def test_failing_scenario_ends_failed_with_its_message(live_service):
 def test_cancel_running_job_and_403_for_others(live_service):
     alice, bob = live_service.user_token("alice"), live_service.user_token("bob")
     with live_service.client(alice) as c:
-        job = submit(c, sod(dx=0.004, t_end=1.0, interval=0.1), name="long-to-cancel")
+        job = submit(c, sod(dx=0.001, t_end=1.0, interval=0.1), name="long-to-cancel")
     live_service.wait_status(job["id"], "running", timeout=60)
     with live_service.client(bob) as c:
         r = c.post(f"{API}/jobs/{job['id']}/cancel")
