@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .schema.scenario import Scenario
+from .schema.scenario import Scenario, body_sound_speed
 
 #: a rough count above this is not counted exactly (rows would cost more than a second)
 EXACT_COUNT_CAP = 50_000_000
@@ -315,15 +315,10 @@ def _signal(sc: Scenario) -> tuple[float, float, str, float]:
     vel = []
     for b in sc.bodies:
         m = sc.materials[b.material]
-        if m.eos.kind == "ideal_gas":
-            e = b.internal_energy if b.internal_energy is not None else (b.pressure or 0.0) / ((m.eos.gamma - 1.0) * m.density)
-            cb = math.sqrt(m.eos.gamma * (m.eos.gamma - 1.0) * max(e, 0.0))
-        elif m.eos.kind == "stiffened_gas":
-            cb = math.sqrt(max(m.eos.gamma * ((b.pressure or 0.0) + m.eos.p_inf) / m.density, 0.0))
-        else:
-            cb = m.longitudinal_wave_speed()
-            if b.initial_damage and m.strength.kind != "none":  # the solver's c^2 = (K + 4 mu (1 - D) / 3) / rho
-                cb = math.sqrt(max(cb * cb - 4.0 * m.shear_modulus() * b.initial_damage / (3.0 * m.density), 0.0))
+        cb = body_sound_speed(sc, b)
+        if m.eos.kind not in ("ideal_gas", "stiffened_gas") and b.initial_damage and m.strength.kind != "none":
+            # the solver's c^2 = (K + 4 mu (1 - D) / 3) / rho
+            cb = math.sqrt(max(cb * cb - 4.0 * m.shear_modulus() * b.initial_damage / (3.0 * m.density), 0.0))
         if cb > c:
             c, who = cb, b.name
         vel.append(list(b.velocity or [0.0] * sc.dim))

@@ -629,6 +629,18 @@ class Scenario(Strict):
         return self
 
 
+def body_sound_speed(sc: "Scenario", b) -> float:
+    """A body's initial sound speed [m/s]: sqrt(gamma (gamma - 1) e) for an ideal gas, sqrt(gamma (p + p_inf) / rho)
+    for a stiffened gas, the longitudinal wave speed of a solid."""
+    m = sc.materials[b.material]
+    if m.eos.kind == "ideal_gas":
+        e = b.internal_energy if b.internal_energy is not None else (b.pressure or 0.0) / ((m.eos.gamma - 1.0) * m.density)
+        return math.sqrt(m.eos.gamma * (m.eos.gamma - 1.0) * max(e, 0.0))
+    if m.eos.kind == "stiffened_gas":
+        return math.sqrt(max(m.eos.gamma * ((b.pressure or 0.0) + m.eos.p_inf) / m.density, 0.0))
+    return m.longitudinal_wave_speed()
+
+
 def _stability_limit(sc: "Scenario") -> tuple[float, str]:
     """Smallest h/(c + |v|) over the bodies' initial states [s] and the body that sets it.
 
@@ -637,16 +649,9 @@ def _stability_limit(sc: "Scenario") -> tuple[float, str]:
     """
     best, who = math.inf, ""
     for b in sc.bodies:
-        m = sc.materials[b.material]
         dx = b.dx or sc.resolution.dx
         h = sc.resolution.h_over_dx * dx
-        if m.eos.kind == "ideal_gas":
-            e = b.internal_energy if b.internal_energy is not None else (b.pressure or 0.0) / ((m.eos.gamma - 1.0) * m.density)
-            c = math.sqrt(m.eos.gamma * (m.eos.gamma - 1.0) * max(e, 0.0))
-        elif m.eos.kind == "stiffened_gas":
-            c = math.sqrt(max(m.eos.gamma * ((b.pressure or 0.0) + m.eos.p_inf) / m.density, 0.0))
-        else:
-            c = m.longitudinal_wave_speed()
+        c = body_sound_speed(sc, b)
         v = math.sqrt(sum(x * x for x in (b.velocity or [0.0])))
         if b.velocity_field is not None:
             v += abs(b.velocity_field.speed)
