@@ -396,8 +396,11 @@ def test_large_snapshots_load_fast_and_refine(page, live_service, mini_3d_job):
         f.write(f"  1e5 particles, snapshot request → picture (fetch + decode + build + first synced render) [ms]: {total}; "
                 + "; ".join(f"{k} {[round(t[k]) for t in times]}" for k in
                             ("networkMs", "viewerWaitMs", "buildMs", "renderCpuMs", "renderGpuMs", "sinceOpenMs")) + "\n")
-    # quiet, this is ~0.3 s (docs/frontend.md); the bound leaves room for a loaded 2-core CI machine
-    assert sorted(total)[1] < 1000, times
+    # networkMs here is Playwright's interception (the 2 MB body crosses the DevTools protocol as base64:
+    # 390-640 ms on this 2-core machine, 2026-12-16), not the service, so the bound is on what the page does
+    # after the bytes arrive: decode + build + first synced render, measured 330-380 ms at load average 1.0
+    page_ms = sorted(round(t["totalMs"] - t["networkMs"]) for t in times)
+    assert page_ms[1] < 700, times
 
     # 1e6: the job says 1e6 particles; the viewer asks for 1e5 first, then the full set
     page.page.unroute(re.compile(r".*/api/v1/jobs/[^/]+/snapshots/\d+\?.*"))

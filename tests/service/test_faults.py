@@ -157,8 +157,12 @@ def test_broker_down_submission_is_503_and_recorded_failed(live_stack):
 
 def test_download_of_a_running_job_is_a_complete_file(live_stack, tmp_path):
     """While the job runs, every download of result.h5 is a complete file of the snapshots committed so far:
-    it opens with a plain h5py.File, every dataset agrees with snapshots/time, and it grows between downloads."""
-    sc = sod(dx=0.002, t_end=0.6, interval=0.02)
+    it opens with a plain h5py.File, every dataset agrees with snapshots/time, and it grows between downloads.
+
+    The run (2,812 particles, 14,104 steps, 51 snapshots) steps for 8.9 s on one core of this machine
+    (`sphlab run`, 2026-12-16), so that a machine several times faster still gives three downloads while
+    it runs."""
+    sc = sod(dx=0.0004, t_end=1.0, interval=0.02)
     with live_stack.client(live_stack.admin_token) as c:
         job = submit(c, sc, name="download-while-running")
         live_stack.wait_status(job["id"], "running", timeout=120)
@@ -185,7 +189,7 @@ def test_download_of_a_running_job_is_a_complete_file(live_stack, tmp_path):
                 times = h["snapshots/time"][:]
             assert int(r.headers["x-sphlab-snapshots"]) == n
             counts.append((n, times))
-            time.sleep(0.4)
+            time.sleep(0.2)
     assert len(counts) >= 3, f"the job ended before 3 downloads: {[n for n, _ in counts]}"
     ns = [n for n, _ in counts]
     assert ns == sorted(ns) and ns[-1] > ns[0], ns
