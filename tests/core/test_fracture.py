@@ -130,14 +130,15 @@ def test_tensile_rod_damage_localises_and_rate_dependence(tmp_path):
 TARGET_MASS = 4.0 / 3.0 * np.pi * 0.03**3 * 2700.0
 PROJECTILE_MASS = 4.0 / 3.0 * np.pi * 0.00343**3 * 1185.0
 
-#: Regression bands, measured 2026-12-16 for the coarse head-on run below (seed 1991, 1 thread): largest fragment 0.2659
-#: of the total mass at 24 us, 40 fragments, the largest moving at 5.42 m/s. Seeds 1, 2, 3 give 0.2740 / 0.2665 /
-#: 0.2590, 39 fragments each, 5.40-5.47 m/s: the bands hold that scatter. They are not a comparison with the experiment:
+#: Regression bands, measured 2026-12-16 for the coarse head-on run below (seed 1991, 1 thread; the number-density
+#: continuity of docs/physics.md section 3): largest fragment 0.2107 of the total mass at 24 us, 53 fragments, the
+#: largest moving at 5.82 m/s. Seeds 1, 2, 3 give 0.2124 / 0.2107 / 0.2015, 51 / 53 / 53 fragments, 5.84-5.90 m/s:
+#: the bands hold that scatter. They are not a comparison with the experiment:
 #: its 31 % and 1.35 m/s are for 30 degree incidence once fragmentation has ended (and an MPM reproduction forms a
 #: core only at spacings <= 1 mm, issue #16); this run is head-on, at 4 mm, and stops at 24 us.
-IMPACT_LARGEST = (0.25, 0.285)
-IMPACT_FRAGMENTS = (34, 46)
-IMPACT_LARGEST_SPEED = (5.1, 5.8)
+IMPACT_LARGEST = (0.19, 0.225)
+IMPACT_FRAGMENTS = (46, 58)
+IMPACT_LARGEST_SPEED = (5.5, 6.2)
 
 
 def test_basalt_impact_damage_from_the_impact_site(tmp_path):

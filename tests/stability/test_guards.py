@@ -113,13 +113,18 @@ def test_nonfinite_velocity_injected_mid_run(tmp_path, monkeypatch):
 
 
 def test_density_nonpositive(tmp_path):
-    # a cold gas torn apart faster than the fixed dt can follow: rho = rho0 (1 - dim G dt) < 0 in one step
-    sc = gas_scene([block(velocity_gradient=[[400.0, 0.0], [0.0, 400.0]], pressure=1e-6)],
+    # a cold gas squeezed in x and torn apart in y faster than the fixed dt can follow. The continuity equation
+    # sums v_ij . grad W at the half step, where a uniform expansion has thinned the particles as much as it
+    # would thin the density, so an isotropic expansion never drives rho <= 0 in one predictor-corrector step
+    # (rho1/rho0 = 1 - D G dt / (1 + G dt / 2)^D > 0). Here the half step squeezes x to 1 - 900 dt/2 = 0.1 and
+    # stretches y by 2.2, so n at the half step is 4.5 n0 and rho1/rho0 = 1 - 4.5 (300 dt) = -1.7 (continuum)
+    sc = gas_scene([block(velocity_gradient=[[-900.0, 0.0], [0.0, 1200.0]], pressure=1e-6)],
                    integrator={"fixed_dt": 0.002}, time={"t_end": 0.05}, output={"snapshot_interval": 0.01})
     result, rd = _run(sc, tmp_path)
     d = result.diagnostic
-    assert result.status == "failed" and d["quantity"] in ("density_nonpositive", "density"), d
-    assert d["values"]["density"] is None or d["values"]["density"] <= 0.0
+    assert result.status == "failed" and d["quantity"] == "density_nonpositive", d
+    assert d["values"]["density"] <= 0.0 and len(d["particles"]) >= 1
+    assert d["time"] == pytest.approx(0.002)  # the first step
     assert_readable_before(rd, d["time"])
 
 

@@ -12,10 +12,10 @@ that an edited core yields a new module.
 
 Equations (see docs/physics.md for sources):
 
-* continuity      drho_i/dt = rho_i sum_j (m_j/rho_j) v_ij . grad_i W_ij
-* momentum        dv_i/dt   = sum_j m_j (T_i + T_j + f_ij^n (R_i + R_j) - Pi_ij I) . grad_i W_ij + g,
-                  with T = sigma / rho^2 and sigma = -P_hat I + (1 - D) S
-* energy          de_i/dt   = -sum_j m_j (T_i + 1/2 (f^n (R_i + R_j) - Pi_ij I)) : (v_ij (x) grad_i W_ij)
+* continuity      drho_i/dt = m_i sum_j (v_ij . grad_i W_ij + dW_ij/dh_ij dh_ij/dt)   (number density, grad-h)
+* momentum        m_i dv_i/dt = sum_j (m_i^2 T_i + m_j^2 T_j + m_i m_j (f_ij^n (R_i + R_j) - Pi_ij I)) . grad_i W_ij
+                  + m_i g, with T = sigma / rho^2 and sigma = -P_hat I + (1 - D) S   (Hu & Adams 2006)
+* energy          m_i de_i/dt = -sum_j (m_i^2 T_i + 1/2 m_i m_j (f^n (R_i + R_j) - Pi_ij I)) : (v_ij (x) grad_i W_ij)
 * velocity grad.  (dv_a/dx_b)_i = -sum_j (m_j/rho_j) v_ij,a grad_b W_ij  [times M_i^-1 if corrected]
 * Hooke/Jaumann   dS/dt = 2 mu (eps_dot - tr(eps_dot)/3 I) + W S - S W
 """
@@ -180,6 +180,10 @@ def _state_arrays(plan: Plan) -> list[str]:
     a += ["f_dxdt", "f_dvdt", "f_drhodt", "f_dedt"]
     if plan.variable_h:
         a += ["dhdt", "h0", "f_dhdt"]
+        if not plan.quadratic_correction:
+            # the grad-h term of the continuity equation (_pair_continuity): the symmetric pass's scattered sum of
+            # dW/dh; the gather pass's new dh/dt, copied to dhdt after the pass (threads read dhdt[j] meanwhile)
+            a += ["omg"]
     if plan.strength:
         a += ["S", "tau", "gradv", "dSdt", "S0", "f_dSdt"]
     if plan.kernel_gradient_correction:
@@ -510,7 +514,7 @@ def generate(plan: Plan) -> str:
         s.indent()
         for a in C:
             s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
-        s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]")
+        s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]", "mi = m[i]")
         # per-particle stress T_i of the momentum and energy sums: tau = sigma/rho^2, or tau M^-1 (KGC)
         tname = "tc" if plan.kernel_gradient_correction else "tau"
         _emit_particle_sums(s, plan, C, tname)
@@ -531,17 +535,17 @@ def generate(plan: Plan) -> str:
                 s(f"xs{a} = 0.0")
 
         body = ["count += 1", "r = math.sqrt(r2)"] + _inverse_h(plan, D + 1) + ["q = r * ihij", "qmin = min(qmin, q)"]
-        body += [f"fac = SIGMA * kernel_dwdq(q) * ih{D + 1} / r if r > 1e-12 * hij else 0.0"]
+        body += _kernel_gradient(plan)
         body += [f"gw{a} = fac * dx{a}" for a in C]
         body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
         body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
-        body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj"]
-        if not plan.quadratic_correction:  # second order: the density rate is the trace of the corrected gradient
-            body += ["drho += vj_ * vgw"]
+        body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "mij = mi * mj"]
         if plan.xsph:
             body += ["irhob = 2.0 / (rhoi + rhoj)"]  # 1 / mean density, shared by AV and XSPH
-        if plan.artificial_stress or plan.xsph or plan.quadratic_correction:
-            body += ["wq = kernel_w(q)"]  # W(q) once per pair for the artificial stress, XSPH, quadratic weights
+        if plan.artificial_stress or plan.xsph or plan.quadratic_correction or plan.variable_h:
+            body += ["wq = kernel_w(q)"]  # W(q) once per pair: artificial stress, XSPH, quadratic weights, grad-h
+        if not plan.quadratic_correction:  # second order: the density rate is the trace of the corrected gradient
+            body += _pair_continuity(plan, symmetric=False)
         if plan.quadratic_correction:
             # W_ij d_a d_b: the quadratic test functions of the correction (d = x_i - x_j; even, so the sign is moot)
             body += [f"wd{m_} = SIGMA * wq * ih{D} * dx{a} * dx{b}" for m_, (a, b) in enumerate(QUAD[D])]
@@ -552,20 +556,21 @@ def generate(plan: Plan) -> str:
             # work term vanishes with its own stress, so e cannot be driven negative by a neighbour).
             # T = tau = sigma/rho^2, or with corrected kernel gradients T = tau M^-1 (Bonet & Lok 1999).
             body += _pair_extra_stress(plan, C)
+            body += ["mj2 = mj * mj"]
             for a in C:
-                body += [f"acc{a} += mj * (" + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C) + ")"]
-            body += ["de -= mj * (" + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C) + ")"]
+                body += [f"acc{a} += " + " + ".join(f"(ti{a}{b} + mj2 * {tname}[j, {a}, {b}] + mij * X{a}{b}) * gw{b}" for b in C)]
+            body += ["de -= " + " + ".join(f"(ti{a}{b} + 0.5 * mij * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C)]
             if plan.quadratic_correction:
                 # the pair's quadratic weight terms: m_i a_i = sum V_i V_j (sigma_i G_ij - sigma_j G_ji) (physics.md 4)
                 nq = len(QUAD[D])
                 for a in C:
-                    body += [f"acc{a} += mj * (" + " + ".join(f"(tqi{a}{m_} - tq[j, {a}, {m_}]) * wd{m_}" for m_ in range(nq)) + ")"]
-                body += ["de -= mj * (" + " + ".join(f"tqi{a}{m_} * vij{a} * wd{m_}" for a in C for m_ in range(nq)) + ")"]
+                    body += [f"acc{a} += mij * (" + " + ".join(f"(tqi{a}{m_} - tq[j, {a}, {m_}]) * wd{m_}" for m_ in range(nq)) + ")"]
+                body += ["de -= mij * (" + " + ".join(f"tqi{a}{m_} * vij{a} * wd{m_}" for a in C for m_ in range(nq)) + ")"]
         else:
-            body += ["Tij = ti - p[j] / (rhoj * rhoj) - piij"]
+            body += ["Tij = ti - p[j] * vj_ * vj_ - mij * piij"]
             for a in C:
-                body += [f"acc{a} += mj * Tij * gw{a}"]
-            body += ["de -= mj * (ti - 0.5 * piij) * vgw"]
+                body += [f"acc{a} += Tij * gw{a}"]
+            body += ["de -= (ti - 0.5 * mij * piij) * vgw"]
         if plan.needs_velocity_gradient:
             for a in C:
                 for b in C:
@@ -585,19 +590,14 @@ def generate(plan: Plan) -> str:
 
         # epilogue for particle i
         g = [f"prm[P_G{a}]" for a in C] if plan.gravity else ["0.0"] * D
+        s("imi = 1.0 / mi")
         for a in C:
-            s(f"dvdt[i, {a}] = acc{a}" + (f" + {g[a]}" if plan.gravity else ""))
+            s(f"dvdt[i, {a}] = acc{a} * imi" + (f" + {g[a]}" if plan.gravity else ""))
             s(f"dxdt[i, {a}] = vi{a}" + (f" + xsph_eps * xs{a}" if plan.xsph else ""))
-
-        def density_rate():
-            s("drhodt[i] = rhoi * drho")
-            if plan.variable_h:
-                # Benz (1990): dh/dt = (h/D) div v = -(h/(D rho)) drho/dt
-                s(f"dhdt[i] = -hi * drho / {D}.0")
-
         if not plan.quadratic_correction:
-            density_rate()
-        s("dedt[i] = de", "nnb[i] = count", "rmin[i] = qmin", "mumax[i] = mu_max")
+            for line in _density_rate(plan, dhdt_out="omg"):
+                s(line)
+        s("dedt[i] = de * imi", "nnb[i] = count", "rmin[i] = qmin", "mumax[i] = mu_max")
         if plan.needs_velocity_gradient and plan.strength:
             if plan.kernel_gradient_correction:
                 # L <- l M^-1; the second-order weights add the quadratic sums, L_ab = sum_c l_ac kgc_bc +
@@ -620,9 +620,14 @@ def generate(plan: Plan) -> str:
                 # drho/dt = -rho tr(L) with the same weights: the linearised operator is then B^T C B, symmetric
                 # (with the plain continuity sum the quadratic weights have growing modes, docs/physics.md 4)
                 s("drho = -(" + " + ".join(f"l{a}{a}" for a in C) + ")")
-                density_rate()
+                s("drhodt[i] = rhoi * drho")
+                if plan.variable_h:
+                    s(f"dhdt[i] = -hi * drho / {D}.0")  # dh/dt = (h/D) div v (Benz 1990)
         _emit_kinematic_hold(s, plan, C)
-        s.dedent(2)
+        s.dedent()
+        if plan.variable_h and not plan.quadratic_correction:
+            s("for i in prange(n):", "    dhdt[i] = omg[i]")
+        s.dedent()
         s("")
 
     # ---------------- stress rate (Hooke + Jaumann) ------------------------------------------
@@ -1066,7 +1071,7 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
     s.indent()
     s("n = x.shape[0]")
     _emit_pair_parameters(s, plan)
-    # accumulators: dvdt, drhodt (sum V_j v_ij . grad W), dedt, nnb, rmin, mumax, gradv, dxdt (XSPH sum)
+    # accumulators: dvdt, drhodt (sum v_ij . grad W + grad-h), omg, dedt, nnb, rmin, mumax, gradv, dxdt (XSPH)
     s("for i in prange(n):")
     s.indent()
     for a in C:
@@ -1074,6 +1079,8 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
         if plan.xsph:
             s(f"dxdt[i, {a}] = 0.0")
     s("drhodt[i] = 0.0", "dedt[i] = 0.0", "nnb[i] = 0", "mumax[i] = 0.0")
+    if plan.variable_h:
+        s("omg[i] = 0.0")
     if plan.strength:  # gradv exists with strength only
         for a in C:
             for b in C:
@@ -1102,6 +1109,8 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
         s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
     s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]", "mi = m[i]", "vi_ = mi / rhoi")
     _emit_particle_sums(s, plan, C, tname)
+    if plan.variable_h:
+        s("hdi = dhdt[i]")
     if plan.strength:  # gradv exists with strength only
         for a in C:
             for b in C:
@@ -1138,35 +1147,37 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
     body = ["count += 1", "nnb[j] += 1", "r = math.sqrt(r2)"] + _inverse_h(plan, D + 1) + ["q = r * ihij"]
     # q_min of the pairs i visits: each pair once, so the minimum over particles (all that `record` reports) is exact
     body += ["qmin = min(qmin, q)"]
-    body += [f"fac = SIGMA * kernel_dwdq(q) * ih{D + 1} / r if r > 1e-12 * hij else 0.0"]
+    body += _kernel_gradient(plan)
     body += [f"gw{a} = fac * dx{a}" for a in C]
     body += [f"vij{a} = vi{a} - v[j, {a}]" for a in C]
     body += ["vgw = " + " + ".join(f"vij{a} * gw{a}" for a in C)]
-    body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "drho += vj_ * vgw", "drhodt[j] += vi_ * vgw"]
+    body += ["mj = m[j]", "rhoj = rho[j]", "vj_ = mj / rhoj", "mij = mi * mj"]
     if plan.xsph:
         body += ["irhob = 2.0 / (rhoi + rhoj)"]
-    if plan.artificial_stress or plan.xsph:
+    if plan.artificial_stress or plan.xsph or plan.variable_h:
         body += ["wq = kernel_w(q)"]
+    body += _pair_continuity(plan, symmetric=True)
     body += _pair_viscosity(plan, C, symmetric=True)
     if plan.strength:
         body += _pair_extra_stress(plan, C)
+        body += ["mj2 = mj * mj"]
         for a in C:
             for b in C:
-                body += [f"tj{a}{b} = tj{b}{a}" if a > b else f"tj{a}{b} = {tname}[j, {a}, {b}]"]
+                body += [f"tj{a}{b} = tj{b}{a}" if a > b else f"tj{a}{b} = mj2 * {tname}[j, {a}, {b}]"]
         for a in C:
-            body += [f"F{a} = " + " + ".join(f"(ti{a}{b} + tj{a}{b} + X{a}{b}) * gw{b}" for b in C)]
-            body += [f"acc{a} += mj * F{a}", f"dvdt[j, {a}] -= mi * F{a}"]
+            body += [f"F{a} = " + " + ".join(f"(ti{a}{b} + tj{a}{b} + mij * X{a}{b}) * gw{b}" for b in C)]
+            body += [f"acc{a} += F{a}", f"dvdt[j, {a}] -= F{a}"]
         for a in C:
             for b in C:
                 body += [f"G{a}{b} = vij{a} * gw{b}"]
-        body += ["xg = " + " + ".join(f"X{a}{b} * G{a}{b}" for a in C for b in C)]
-        body += ["de -= mj * (" + " + ".join(f"ti{a}{b} * G{a}{b}" for a in C for b in C) + " + 0.5 * xg)"]
-        body += ["dedt[j] -= mi * (" + " + ".join(f"tj{a}{b} * G{a}{b}" for a in C for b in C) + " + 0.5 * xg)"]
+        body += ["xg = 0.5 * mij * (" + " + ".join(f"X{a}{b} * G{a}{b}" for a in C for b in C) + ")"]
+        body += ["de -= " + " + ".join(f"ti{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"]
+        body += ["dedt[j] -= " + " + ".join(f"tj{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"]
     else:
-        body += ["tj = -p[j] / (rhoj * rhoj)", "Tij = ti + tj - piij"]
+        body += ["tj = -p[j] * vj_ * vj_", "Tij = ti + tj - mij * piij", "pv = 0.5 * mij * piij * vgw"]
         for a in C:
-            body += [f"acc{a} += mj * Tij * gw{a}", f"dvdt[j, {a}] -= mi * Tij * gw{a}"]
-        body += ["de -= mj * (ti - 0.5 * piij) * vgw", "dedt[j] -= mi * (tj - 0.5 * piij) * vgw"]
+            body += [f"acc{a} += Tij * gw{a}", f"dvdt[j, {a}] -= Tij * gw{a}"]
+        body += ["de -= ti * vgw - pv", "dedt[j] -= tj * vgw - pv"]
     if plan.strength:  # gradv exists with strength only
         for a in C:
             for b in C:
@@ -1185,6 +1196,8 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
         if plan.xsph:
             s(f"dxdt[i, {a}] += xs{a}")
     s("drhodt[i] += drho", "dedt[i] += de", "nnb[i] += count")
+    if plan.variable_h:
+        s("omg[i] += omgi")
     s("rmin[i] = qmin", "mumax[i] = max(mumax[i], mu_max)")
     if plan.strength:  # gradv exists with strength only
         for a in C:
@@ -1194,16 +1207,18 @@ def _emit_symmetric_pair_pass(s: _Src, plan: Plan, state_args: str, mat_args: st
     # epilogue per particle
     s("for i in prange(n):")
     s.indent()
-    s("drho = drhodt[i]", "drhodt[i] = rho[i] * drho")
+    s("mi = m[i]", "rhoi = rho[i]", "imi = 1.0 / mi", "drho = drhodt[i]")
     if plan.variable_h:
-        s(f"dhdt[i] = -h[i] * drho / {D}.0")
+        s("hi = h[i]", "ihi = 1.0 / hi", "omgi = omg[i]")
+    for line in _density_rate(plan):
+        s(line)
+    s("dedt[i] *= imi")
     for a in C:
         if plan.xsph:
             s(f"dxdt[i, {a}] = v[i, {a}] + xsph_eps * dxdt[i, {a}]")
         else:
             s(f"dxdt[i, {a}] = v[i, {a}]")
-        if plan.gravity:
-            s(f"dvdt[i, {a}] += prm[P_G{a}]")
+        s(f"dvdt[i, {a}] = dvdt[i, {a}] * imi" + (f" + prm[P_G{a}]" if plan.gravity else ""))
     _emit_kinematic_hold(s, plan, C)
     s.dedent(2)
     s("")
@@ -1298,12 +1313,14 @@ def _emit_particle_sums(s: _Src, plan: Plan, C: range, tname: str) -> None:
     """Per-particle reads of a pair pass (T_i, R_i, 1/W(dp_i/h_i), Balsara factor) and zeroed sums."""
     # tau = sigma / rho^2 and R are symmetric: the lower triangle names the upper one (one load fewer per
     # component pair; the corrected T = tau L of the gather pass is not symmetric and is read in full)
+    # Hu & Adams (2006): the pair force is (V_i^2 sigma_i + V_j^2 sigma_j) . grad W = (m_i^2 T_i + m_j^2 T_j) . grad W
+    s("mi2 = mi * mi")
     if plan.strength:
         for a in C:
             for b in C:
-                s(f"ti{a}{b} = ti{b}{a}" if a > b and tname == "tau" else f"ti{a}{b} = {tname}[i, {a}, {b}]")
+                s(f"ti{a}{b} = ti{b}{a}" if a > b and tname == "tau" else f"ti{a}{b} = mi2 * {tname}[i, {a}, {b}]")
     else:
-        s("ti = -p[i] / (rhoi * rhoi)")
+        s("ti = -p[i] * mi2 / (rhoi * rhoi)")
     if plan.artificial_stress:
         for a in C:
             for b in C:
@@ -1316,6 +1333,50 @@ def _emit_particle_sums(s: _Src, plan: Plan, C: range, tname: str) -> None:
     for a in C:
         s(f"acc{a} = 0.0")
     s("drho = 0.0", "de = 0.0", "mu_max = 0.0", "count = 0", "qmin = 1e300")
+    if plan.variable_h:
+        s("omgi = 0.0")
+
+
+def _kernel_gradient(plan: Plan) -> list[str]:
+    """fac = |grad W| / r for the pair (with variable h also dw/dq itself, for the grad-h term)."""
+    ih = f"ih{plan.dim + 1}"
+    if plan.variable_h:
+        return ["dwq = kernel_dwdq(q)", f"fac = SIGMA * dwq * {ih} / r if r > 1e-12 * hij else 0.0"]
+    return [f"fac = SIGMA * kernel_dwdq(q) * {ih} / r if r > 1e-12 * hij else 0.0"]
+
+
+def _pair_continuity(plan: Plan, symmetric: bool) -> list[str]:
+    """Pair lines of the number-density rate (physics.md 3): dn_i/dt = sum_j v_ij . grad_i W_ij + dW_ij/dh_ij dh_ij/dt.
+
+    ``drho`` sums the rate of n_i = sum_j W_ij (particles per volume, rho_i = m_i n_i). With variable h the kernel's
+    own change enters through h_ij = (h_i + h_j)/2: half of dW/dh times the neighbour's dh/dt (its last value) goes
+    into the sum, the other half of dW/dh into ``omgi``, the coefficient of the particle's own dh/dt, which the
+    epilogue solves for (Springel & Hernquist 2002; Price 2012 eq. 39, for the pair-averaged h)."""
+    lines = ["drho += vgw"] + (["drhodt[j] += vgw"] if symmetric else [])
+    if plan.variable_h:
+        D = plan.dim
+        lines += [f"dwh = -0.5 * SIGMA * ih{D + 1} * ({D}.0 * wq + q * dwq)", "drho += dwh * dhdt[j]", "omgi += dwh"]
+        if symmetric:
+            lines += ["drhodt[j] += dwh * hdi", "omg[j] += dwh"]
+    return lines
+
+
+def _density_rate(plan: Plan, dhdt_out: str = "dhdt") -> list[str]:
+    """Epilogue of the continuity equation: rho_i = m_i n_i, so drho_i/dt = m_i dn_i/dt (physics.md 3).
+
+    ``drho`` holds the pair sum of dn_i/dt. With variable h, dh_i/dt = -(h_i/(D n_i)) dn_i/dt (h ~ n^(-1/D), Benz
+    1990) and the sum lacks (omgi + dW_ii/dh_i) dh_i/dt, so dn_i/dt = drho / (1 + (omgi + dW_ii/dh_i) h_i / (D n_i)),
+    with the self term dW_ii/dh_i = -D W(0, h_i) / h_i."""
+    if not plan.variable_h:
+        return ["drhodt[i] = mi * drho"]
+    D = plan.dim
+    return [
+        "ni = rhoi * imi",
+        f"dw0 = -{D}.0 * SIGMA * kernel_w(0.0) * {_ipow('ihi', D + 1)}",
+        f"dni = drho / (1.0 + (omgi + dw0) * hi / ({D}.0 * ni))",
+        "drhodt[i] = mi * dni",
+        f"{dhdt_out}[i] = -hi * dni / ({D}.0 * ni)",
+    ]
 
 
 def _pair_viscosity(plan: Plan, C: range, symmetric: bool) -> list[str]:

@@ -109,6 +109,28 @@ class RunResult:
 
 
 # ---------------------------------------------------------------------------------------------
+# snapshot field -> state array (``damage`` is derived: D = dmg^dim, Benz & Asphaug 1995)
+FIELD_ARRAYS = {
+    "position": "x",
+    "velocity": "v",
+    "density": "rho",
+    "pressure": "p",
+    "internal_energy": "e",
+    "smoothing_length": "h",
+    "mass": "m",
+    "material_id": "mat",
+    "sound_speed": "cs",
+    "deviatoric_stress": "S",
+    "plastic_strain": "eps_p",
+    "damage_root": "dmg",
+    "active_flaws": "n_act",
+    "smoothing_length_rate": "dhdt",
+}
+# the fields a restart reads back (the rest follow from them or are constant)
+RESTART_FIELDS = ("position", "velocity", "density", "internal_energy", "smoothing_length", "deviatoric_stress",
+                  "plastic_strain", "damage_root", "active_flaws", "smoothing_length_rate")
+
+
 @dataclass
 class Simulation:
     """Particle state for one plan, in cell-sorted order (``pid`` maps back to the input order)."""
@@ -122,6 +144,9 @@ class Simulation:
     step: int = 0
     hist: np.ndarray = field(default_factory=lambda: np.zeros((0, len(HISTORY))))
     rates_current: bool = False
+    # the neighbours' dh/dt that the continuity's grad-h term reads (codegen._pair_continuity) hold the last
+    # right-hand side's values: after setup they do not yet, after a restore from a file that stores them they do
+    lagged_dhdt_ready: bool = False
 
     @property
     def n(self) -> int:
@@ -137,10 +162,17 @@ class Simulation:
         return [self.arrays[k] for k in MATERIAL_ARRAYS]
 
     def evaluate(self) -> float:
-        """One right-hand side at the current state (fills p, cs, derivatives); returns dt."""
+        """The right-hand side at the current state (fills p, cs, derivatives); returns dt.
+
+        With variable h the continuity's grad-h term reads the neighbours' dh/dt of the previous evaluation
+        (codegen._pair_continuity); on a fresh state a first evaluation provides them."""
         self.rates_current = True
+        args = (self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
         try:
-            return self.mod.evaluate(self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
+            if self.plan.variable_h and not self.lagged_dhdt_ready:
+                self.mod.evaluate(*args)
+                self.lagged_dhdt_ready = True
+            return self.mod.evaluate(*args)
         except Exception as exc:  # raised inside the compiled right-hand side
             raise StepError(exc, 0) from exc
 
@@ -214,25 +246,9 @@ class Simulation:
         inv = np.empty_like(self.pid)
         inv[self.pid] = np.arange(self.n)
         D = self.sc.dim
-        src = {
-            "position": "x",
-            "velocity": "v",
-            "density": "rho",
-            "pressure": "p",
-            "internal_energy": "e",
-            "smoothing_length": "h",
-            "mass": "m",
-            "material_id": "mat",
-            "sound_speed": "cs",
-            "deviatoric_stress": "S",
-            "plastic_strain": "eps_p",
-            "active_flaws": "n_act",
-        }
         if name == "damage":
             return np.minimum(a["dmg"][inv], 1.0) ** D
-        if name == "damage_root":
-            return a["dmg"][inv]
-        return a[src[name]][inv]
+        return a[FIELD_ARRAYS[name]][inv]
 
 
 @numba.njit(cache=True)
@@ -364,6 +380,8 @@ def setup(sc: Scenario) -> Simulation:
         a[k] = np.zeros((n, D))
     if plan.variable_h:
         a["dhdt"], a["h0"], a["f_dhdt"] = z1(), z1(), z1()
+        if "omg" in _state_arrays(plan):
+            a["omg"] = z1()  # the grad-h term's work array (codegen._state_arrays)
     if plan.strength:
         a["S"] = np.ascontiguousarray(ps.S)
         for k in ("tau", "gradv", "dSdt", "S0", "f_dSdt"):
@@ -436,6 +454,8 @@ def _snapshot_fields(sim: Simulation) -> dict[str, tuple]:
     if sim.plan.fracture:
         out["damage_root"] = ()
         out["active_flaws"] = ()
+    if sim.plan.variable_h:  # the grad-h term's lagged neighbour rates: a resumed run continues bit for bit
+        out["smoothing_length_rate"] = ()
     return out
 
 
@@ -558,20 +578,10 @@ def _restore(sim: Simulation, path: Path) -> tuple[float, int, int]:
         rd_series = rd.series()
     a = sim.arrays
     order = sim.pid
-    mapping = {
-        "position": "x",
-        "velocity": "v",
-        "density": "rho",
-        "internal_energy": "e",
-        "smoothing_length": "h",
-        "deviatoric_stress": "S",
-        "plastic_strain": "eps_p",
-        "damage_root": "dmg",
-        "active_flaws": "n_act",
-    }
-    for f, key in mapping.items():
-        if key in a and f in st:
+    for f, key in FIELD_ARRAYS.items():
+        if f in RESTART_FIELDS and key in a and f in st:
             a[key][:] = np.asarray(st[f])[order].astype(a[key].dtype)
+    sim.lagged_dhdt_ready = "dhdt" in a and "smoothing_length_rate" in st
     if "bacc" in a:  # the boundary accounts carry on from the resumed snapshot's series row
         series = rd_series
         if "boundary_work" in series and len(series["time"]):
@@ -648,10 +658,13 @@ def run_scenario(
     if resume_from is not None:
         _restore(sim, Path(resume_from))
         resumed = str(resume_from)
+        lagged = sim.arrays["dhdt"].copy() if sim.lagged_dhdt_ready else None
         try:
             dt0 = sim.evaluate()
         except StepError as err:
             initial_error = initial_error or err
+        if lagged is not None:  # the next step reads the dh/dt the interrupted run's last step left
+            sim.arrays["dhdt"][:] = lagged
         row0 = _initial_row(sim)
     else:
         row0 = ref
