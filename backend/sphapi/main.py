@@ -14,7 +14,7 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from sphcore.schema.errors import field_path, refine
+from sphcore.schema.errors import cross_field_errors, field_path, refine
 
 from . import __version__
 from .config import Settings, get_settings
@@ -196,6 +196,9 @@ def create_app(settings: Settings | None = None, *, sender=None, publisher=None,
                 r["path"] = field_path(scenario, r["loc"][2:])
                 r["msg"] = r["msg"].removeprefix("scenario.")
             errs.append(r)
+        if isinstance(scenario, dict) and any(e["loc"][:2] == ["body", "scenario"] for e in errs):
+            # a scenario with field errors: the rules between its valid fields are reported beside them
+            errs += cross_field_errors(scenario, errs, ["body", "scenario"])
         return JSONResponse({"detail": errs}, status_code=422)
 
     @app.exception_handler(StarletteHTTPException)

@@ -58,7 +58,8 @@ def limit_errors(sc: Scenario, est: dict[str, Any], settings: Settings, prefix: 
         try:
             build_particles(sc)
         except GeometryError as exc:
-            err(list(exc.loc), str(exc))
+            for loc, msg in exc.problems:
+                err(list(loc), msg)
     return out
 
 

@@ -185,6 +185,47 @@ def test_other_cross_field_errors_name_the_field():
         assert field in messages(rejected(where)), field
 
 
+def test_independent_cross_field_errors_come_together():
+    def three(d):
+        d["bodies"][0]["material"] = "granite"
+        d["output"]["snapshot_interval"] = 1.0
+        d["guards"] = {"min_neighbours": 50, "max_neighbours": 50}
+
+    errs = [(tuple(e["loc"]), e["msg"]) for e in rejected(three).errors()]
+    assert errs == [
+        (("bodies", 0, "material"), "Value error, bodies[0].material: 'granite' is not one of ['rock']"),
+        (("output", "snapshot_interval"),
+         "Value error, output.snapshot_interval: larger than time.t_end, no snapshot would be written"),
+        (("guards", "min_neighbours"), "Value error, guards.min_neighbours: must be below guards.max_neighbours"),
+    ]
+
+
+def test_a_rule_on_an_unresolved_material_waits_for_the_reference():
+    def unknown(d):  # initial_damage and pressure are checked against the material, which does not resolve
+        d["bodies"][0].update(material="granite", initial_damage=0.5, pressure=1e5)
+
+    err = rejected(unknown)
+    assert [tuple(e["loc"]) for e in err.errors()] == [("bodies", 0, "material")], messages(err)
+    # a box turned inside out has no extent: its spacing is not judged against it
+    err = rejected(lambda d: (d["bodies"][0]["shape"].update(min=[1.0, 0.0]), d["resolution"].update(dx=0.6)))
+    assert [tuple(e["loc"]) for e in err.errors()] == [("bodies", 0, "shape")], messages(err)
+
+
+def test_cross_field_errors_beside_field_errors():
+    from sphcore.schema.errors import scenario_errors
+
+    d = copy.deepcopy(BASE)
+    d["resolution"]["dx"] = -1.0  # a field error: the rules that read resolution wait for it
+    d["bodies"][0]["material"] = "granite"
+    d["guards"] = {"min_neighbours": 50, "max_neighbours": 50}
+    with pytest.raises(ValidationError) as info:
+        Scenario.model_validate(d)
+    errs = scenario_errors(info.value, d)
+    assert [(e["path"], e["type"]) for e in errs] == [
+        ("resolution.dx", "greater_than"), ("bodies.0.material", "value_error"), ("guards.min_neighbours", "value_error")]
+    assert errs[1]["loc"] == ["bodies", 0, "material"] and errs[1]["msg"] == "bodies[0].material: 'granite' is not one of ['rock']"
+
+
 def test_overlapping_bodies_raise_geometry_error_naming_the_shape():
     def two(d):
         d["bodies"].append({"name": "impactor", "material": "rock", "shape": {"kind": "sphere", "center": [1.0, 0.5], "radius": 0.2}})
@@ -193,6 +234,12 @@ def test_overlapping_bodies_raise_geometry_error_naming_the_shape():
     with pytest.raises(GeometryError, match=r"bodies\[1\]\.shape") as info:  # ... build_particles does
         build_particles(sc)
     assert "impactor" in str(info.value) and "target" in str(info.value)
+    # every overlap at once
+    sc = scenario(lambda d: (two(d), d["bodies"].append(dict(d["bodies"][1], name="second"))))
+    with pytest.raises(GeometryError) as info:
+        build_particles(sc)
+    assert [(loc, "'second' overlaps body" in m) for loc, m in info.value.problems] == [
+        (("bodies", 1, "shape"), False), (("bodies", 2, "shape"), True), (("bodies", 2, "shape"), True)]
     # moved clear of the box it builds
     sc = scenario(lambda d: (two(d), d["bodies"][1]["shape"].update(center=[1.5, 0.5])))
     assert build_particles(sc).n > 0

@@ -56,6 +56,36 @@ def test_form_errors_outlines_json_and_sticky_panel(page, live_service):
     page.shot("new_job_errors_sticky")
 
 
+def test_every_cross_field_error_listed_at_once(page, live_service):
+    page.login(live_service.admin_token)
+    page.goto("#/new?example=sod_shock_tube")
+    page.page.wait_for_selector("#plan-effects")
+    page.page.click("#tab-json")
+    sc = json.loads(page.page.input_value("#scenario-json"))
+    # three independent cross-field errors (the schema's model validator checks them after the fields)
+    sc["bodies"][0]["material"] = "nope"
+    sc["output"]["snapshot_interval"] = 10.0
+    sc["guards"] = {"min_neighbours": 10, "max_neighbours": 10}
+    page.page.fill("#scenario-json", json.dumps(sc, indent=2))
+    summary = page.page.wait_for_selector(".error-summary:has-text('3 problems')", timeout=15_000)
+    items = [li.inner_text() for li in summary.query_selector_all("li")]
+    assert items == [
+        "bodies.0.material bodies[0].material: 'nope' is not one of ['gas', 'gas_right']",
+        "output.snapshot_interval output.snapshot_interval: larger than time.t_end, no snapshot would be written",
+        "guards.min_neighbours guards.min_neighbours: must be below guards.max_neighbours",
+    ], items
+    assert page.page.is_disabled("#submit-job")
+    # with a field error as well: all four at once
+    sc["resolution"]["dx"] = -0.01
+    page.page.fill("#scenario-json", json.dumps(sc, indent=2))
+    summary = page.page.wait_for_selector(".error-summary:has-text('4 problems')", timeout=15_000)
+    paths = [c.inner_text() for c in summary.query_selector_all("li code")]
+    assert paths == ["resolution.dx", "bodies.0.material", "output.snapshot_interval", "guards.min_neighbours"], paths
+    page.page.click("#tab-form")
+    for path in paths:
+        assert page.page.is_visible(f".has-error[data-path='{path}']"), path
+
+
 def test_keyboard_gallery_sort_headers_and_titles(page, live_service):
     page.login(live_service.admin_token)
     page.goto("#/new")

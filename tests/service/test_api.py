@@ -83,6 +83,53 @@ def test_validation_errors_name_fields(env):
     assert sender.sent == []
 
 
+THREE = [  # three independent cross-field errors of one scenario: (loc, message)
+    (["bodies", 1, "material"], "bodies[1].material: 'unobtainium' is not one of ['gas', 'gas_right']"),
+    (["output", "snapshot_interval"], "output.snapshot_interval: larger than time.t_end, no snapshot would be written"),
+    (["guards", "min_neighbours"], "guards.min_neighbours: must be below guards.max_neighbours"),
+]
+
+
+def three_errors() -> dict:
+    sc = sod(interval=1.0, guards={"min_neighbours": 10, "max_neighbours": 10})
+    sc["bodies"][1]["material"] = "unobtainium"
+    return sc
+
+
+def test_every_cross_field_error_at_once(env):
+    c, sender, *_, t, app = env
+    v = c.post(f"{API}/scenario/validate", json=three_errors(), headers=h(t["alice"])).json()
+    assert v["valid"] is False and v["plan"] is None
+    assert [(e["loc"], e["msg"]) for e in v["errors"]] == THREE, v
+    assert [e["path"] for e in v["errors"]] == ["bodies.1.material", "output.snapshot_interval", "guards.min_neighbours"]
+    r = c.post(f"{API}/jobs", json={"scenario": three_errors()}, headers=h(t["alice"]))
+    assert r.status_code == 422, r.text
+    assert [(e["loc"][2:], e["path"], e["msg"]) for e in r.json()["detail"]] == [
+        (loc, ".".join(map(str, loc)), msg) for loc, msg in THREE]
+    assert all(e["loc"][:2] == ["body", "scenario"] for e in r.json()["detail"])
+    # beside a field error: the rules that do not read the broken field are still checked
+    bad = three_errors()
+    bad["resolution"]["dx"] = -1.0
+    v = c.post(f"{API}/scenario/validate", json=bad, headers=h(t["alice"])).json()
+    assert [(e["loc"], e["msg"]) for e in v["errors"][1:]] == THREE and v["errors"][0]["path"] == "resolution.dx", v
+    r = c.post(f"{API}/jobs", json={"scenario": bad}, headers=h(t["alice"]))
+    assert r.status_code == 422
+    assert [e["path"] for e in r.json()["detail"]] == ["resolution.dx"] + [".".join(map(str, loc)) for loc, _ in THREE]
+    assert sender.sent == [] and c.get(f"{API}/jobs", headers=h(t["alice"])).json()["total"] == 0
+
+
+def test_every_overlap_at_once(env):
+    c, *_, t, app = env
+    sc = sod()
+    sc["bodies"].append(dict(sc["bodies"][1], name="third", shape={"kind": "box", "min": [1.0], "max": [1.2]}))
+    sc["bodies"].append(dict(sc["bodies"][1], name="fourth", shape={"kind": "box", "min": [-0.2], "max": [0.0]}))
+    v = c.post(f"{API}/scenario/validate", json=sc, headers=h(t["alice"])).json()
+    assert v["valid"] is False and [e["path"] for e in v["limit_errors"]] == ["bodies.2.shape", "bodies.3.shape"], v
+    assert "'third' overlaps body 'right'" in v["errors"][0]["msg"] and "'fourth' overlaps body 'left'" in v["errors"][1]["msg"]
+    r = c.post(f"{API}/jobs", json={"scenario": sc}, headers=h(t["alice"]))
+    assert r.status_code == 422 and [e["path"] for e in r.json()["detail"]] == ["bodies.2.shape", "bodies.3.shape"]
+
+
 def test_limits_422_and_413(tmp_path):
     app, sender, pub, t = make_app(tmp_path, max_active_jobs_per_user=2, max_output_bytes=30_000, max_body_bytes=4096)
     with TestClient(app) as c:

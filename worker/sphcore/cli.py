@@ -52,7 +52,8 @@ def geometry_rejected(exc) -> None:
     """Exit 2 with a ``GeometryError`` (overlapping bodies, an empty deposit) named like a schema error."""
     from .schema.errors import bare_message
 
-    say(f"{'.'.join(str(p) for p in exc.loc)}", f"{bare_message(str(exc))}")
+    for loc, msg in exc.problems:
+        say(f"{'.'.join(str(p) for p in loc)}", f"{bare_message(msg)}")
     raise typer.Exit(2)
 
 

@@ -16,11 +16,15 @@ from .schema.scenario import Body, Scenario
 
 
 class GeometryError(ValueError):
-    """A scenario whose geometry cannot be built; ``loc`` is the offending field's path."""
+    """A scenario whose geometry cannot be built; ``loc`` is the offending field's path.
 
-    def __init__(self, loc: tuple, message: str):
+    ``problems`` lists every geometry problem found as (loc, message); the first is ``loc`` and the message.
+    """
+
+    def __init__(self, loc: tuple, message: str, problems: list[tuple[tuple, str]] | None = None):
         super().__init__(message)
         self.loc = loc
+        self.problems = problems or [(loc, message)]
 
 
 def _lattice(lo, hi, dx, dim, anchor=None, offset=0.5):
@@ -140,26 +144,32 @@ class ParticleSet:
 
 
 def build_particles(sc: Scenario) -> ParticleSet:
-    """Fill every body; reject overlapping bodies and empty bodies with a message naming the field."""
+    """Fill every body; reject overlapping bodies, empty bodies and deposits without a particle with a message
+    naming the field (a :class:`GeometryError` listing every such problem; deposits are checked once no body is
+    empty)."""
     dim = sc.dim
     names = sorted(sc.materials)
     xs, vs, rhos, es, hs, ms, mats, dps, bids, Ss = [], [], [], [], [], [], [], [], [], []
     kins, kvs, kcs, kws, dmgs = [], [], [], [], []
     measures = []
+    problems: list[tuple[tuple, str]] = []
+    empty = False  # a deposit meant for an empty body finds no particle: not a second problem
     for bi, b in enumerate(sc.bodies):
         mat = sc.materials[b.material]
         dx = b.dx or sc.resolution.dx
         pts = body_points(b, dx, dim)
         if len(pts) == 0:
-            raise GeometryError(("bodies", bi, "shape"), f"bodies[{bi}].shape: no particle fits in the body at dx = {dx:g} m")
+            problems.append((("bodies", bi, "shape"), f"bodies[{bi}].shape: no particle fits in the body at dx = {dx:g} m"))
+            empty = True
+            continue
         for bj in range(bi):
             other = sc.bodies[bj]
             inside = _inside(other.shape, pts, dim)
             if inside.any():
-                raise GeometryError(
+                problems.append((
                     ("bodies", bi, "shape"),
-                    f"bodies[{bi}].shape: body {b.name!r} overlaps body {other.name!r} ({int(inside.sum())} particles inside it)"
-                )
+                    f"bodies[{bi}].shape: body {b.name!r} overlaps body {other.name!r} ({int(inside.sum())} particles inside it)",
+                ))
         n = len(pts)
         rho0 = mat.density
         c = shape_centre(b.shape, dim)
@@ -211,19 +221,24 @@ def build_particles(sc: Scenario) -> ParticleSet:
         kws.append(np.tile(w, (n, 1)))
         dmgs.append(np.full(n, b.initial_damage or 0.0))
         measures.append(n * dx**dim)
+    if empty:
+        raise GeometryError(*problems[0], problems)
     e_all = np.concatenate(es)
     x_all = np.concatenate(xs)
     m_all = np.concatenate(ms)
     for k, dep in enumerate(sc.deposits):
         inside = np.sum((x_all - np.asarray(dep.center, float)) ** 2, axis=1) < dep.radius**2
         if not inside.any():
-            raise GeometryError(("deposits", k, "radius"), f"deposits[{k}].radius: no particle lies within {dep.radius:g} m of the centre")
+            problems.append((("deposits", k, "radius"), f"deposits[{k}].radius: no particle lies within {dep.radius:g} m of the centre"))
+            continue
         if dep.profile == "kernel":
             q = np.sqrt(np.sum((x_all - np.asarray(dep.center, float)) ** 2, axis=1)) / dep.radius
             w = np.where(q <= 0.5, 1.0 - 6.0 * q**2 + 6.0 * q**3, 2.0 * np.clip(1.0 - q, 0.0, None) ** 3) * inside
         else:
             w = inside.astype(float)
         e_all += dep.energy * w / float(np.sum(m_all * w))
+    if problems:
+        raise GeometryError(*problems[0], problems)
     ps = ParticleSet(
         x=x_all,
         v=np.concatenate(vs),

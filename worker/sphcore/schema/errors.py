@@ -26,7 +26,8 @@ def refine(err: dict[str, Any], *, strip: int = 0) -> dict[str, Any]:
     m = _PREFIX.match(msg)
     if m and err.get("type") == "value_error":
         extra = _split(m.group(1))
-        loc = loc + extra  # the validator's path is relative to the model that raised
+        if loc[len(loc) - len(extra):] != extra:  # the scenario's cross-field rules give the path as loc already
+            loc = loc + extra  # the validator's path is relative to the model that raised
         msg = msg[len("Value error, "):] if msg.startswith("Value error, ") else msg
     elif msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
@@ -58,12 +59,33 @@ def field_path(data: Any, parts: list[str | int]) -> str:
     return ".".join(str(p) for p in out)
 
 
+def cross_field_errors(data: Any, known: list[dict[str, Any]], prefix: list[str | int] = ()) -> list[dict[str, Any]]:
+    """The scenario rules between fields that ``data`` breaks among its valid fields, as {loc, path, msg, type},
+    less those already in ``known``.
+
+    pydantic checks them (``Scenario._cross_field``) only once every field is valid; this reports them beside
+    the field errors.  ``prefix`` is the scenario's place in the request (``["body", "scenario"]``); ``path`` is
+    relative to the scenario.
+    """
+    from .scenario import partial_problems
+
+    seen = {(tuple(e["loc"]), e["msg"]) for e in known}
+    out = []
+    for loc, msg in partial_problems(data):
+        full = [*prefix, *loc]
+        if (tuple(full), msg) not in seen:
+            seen.add((tuple(full), msg))
+            out.append({"loc": full, "path": field_path(data, list(loc)), "msg": msg, "type": "value_error"})
+    return out
+
+
 def scenario_errors(exc, data: Any) -> list[dict[str, Any]]:
-    """A scenario's ``ValidationError`` -> [{loc, path, msg, type}], paths as the user wrote them."""
+    """A scenario's ``ValidationError`` -> [{loc, path, msg, type}], paths as the user wrote them: the field
+    errors and every cross-field error among the fields that are valid."""
     errs = [refine(e) for e in exc.errors(include_url=False, include_context=False, include_input=False)]
     for e in errs:
         e["path"] = field_path(data, list(e["loc"]))
-    return errs
+    return errs + cross_field_errors(data, errs)
 
 
 def bare_message(msg: str) -> str:

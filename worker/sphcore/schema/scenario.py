@@ -10,9 +10,11 @@ All quantities are SI: metres, seconds, kilograms, pascals, joules per kilogram.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic_core import InitErrorDetails
 
 from .materials import LIBRARY, preset
 
@@ -535,98 +537,225 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _cross_field(self) -> "Scenario":
-        d = self.dim
-        for i, b in enumerate(self.bodies):
-            where = f"bodies[{i}]"
-            if b.material not in self.materials:
-                raise ValueError(f"{where}.material: {b.material!r} is not one of {sorted(self.materials)}")
-            for fname in ("min", "max", "center"):
-                v = getattr(b.shape, fname, None)
-                if v is not None and len(v) != d:
-                    raise ValueError(f"{where}.shape.{fname}: needs {d} entries for dim={d}, got {len(v)}")
-            if b.shape.kind == "box" and any(lo >= hi for lo, hi in zip(b.shape.min, b.shape.max)):
-                raise ValueError(f"{where}.shape: every min must be below its max")
+        problems = cross_field_problems(_Parts.of(self))
+        if problems:
+            raise ValidationError.from_exception_data("Scenario", [
+                InitErrorDetails(type="value_error", loc=loc, input=_value_at(self, loc), ctx={"error": msg})
+                for loc, msg in problems
+            ])
+        return self
+
+
+# ---------------------------------------------------------------------------------------------
+# cross-field rules: every independent problem at once, each as (loc, message naming that loc)
+Loc = tuple[Union[str, int], ...]
+Problem = tuple[Loc, str]
+
+
+@dataclass
+class _Parts:
+    """A scenario's top-level fields as validated values; None where a field is missing or invalid.
+
+    ``bodies`` holds None for a body that is invalid itself, ``materials`` the materials that are valid,
+    ``material_names`` every name the scenario defines (None: it has no materials mapping at all).
+    """
+
+    dim: int | None
+    materials: dict[str, Material]
+    material_names: set[str] | None
+    bodies: list[Body | None] | None
+    physics: Physics | None
+    resolution: Resolution | None
+    integrator: Integrator | None
+    time: Time | None
+    boundaries: Boundaries | None
+    output: Output | None
+    guards: Guards | None
+    deposits: list[Deposit] | None
+
+    @classmethod
+    def of(cls, sc: "Scenario") -> "_Parts":
+        return cls(sc.dim, sc.materials, set(sc.materials), list(sc.bodies), sc.physics, sc.resolution,
+                   sc.integrator, sc.time, sc.boundaries, sc.output, sc.guards, sc.deposits)
+
+    @classmethod
+    def of_raw(cls, raw: dict) -> "_Parts":
+        """The fields of a scenario that failed validation, each validated on its own (bodies and materials
+        one by one), so that the rules between the valid ones can still be checked."""
+        v = {name: _field_value(name, raw) for name in Scenario.model_fields}
+        names = None
+        if isinstance(raw.get("materials"), dict):
+            names = {k for k in raw["materials"] if isinstance(k, str)}
+            if v["materials"] is None:
+                v["materials"] = {k: m for k in names if (m := _valid(Material, raw["materials"][k])) is not None}
+        if v["bodies"] is None and isinstance(raw.get("bodies"), list):
+            v["bodies"] = [_valid(Body, b) for b in raw["bodies"]]
+        return cls(v["dim"], v["materials"] or {}, names, v["bodies"], v["physics"], v["resolution"],
+                   v["integrator"], v["time"], v["boundaries"], v["output"], v["guards"], v["deposits"])
+
+
+_ADAPTERS: dict[str, TypeAdapter] = {}
+
+
+def _valid(model: type[BaseModel], data: Any) -> Any:
+    try:
+        return model.model_validate(data)
+    except ValidationError:
+        return None
+
+
+def _field_value(name: str, raw: dict) -> Any:
+    """One top-level field of a scenario, validated on its own (its default when absent); None if invalid."""
+    f = Scenario.model_fields[name]
+    if name not in raw:
+        return None if f.is_required() else f.get_default(call_default_factory=True)
+    if name not in _ADAPTERS:
+        _ADAPTERS[name] = TypeAdapter(Annotated[f.annotation, f])
+    try:
+        return _ADAPTERS[name].validate_python(raw[name])
+    except ValidationError:
+        return None
+
+
+def _value_at(obj: Any, loc: Loc) -> Any:
+    for p in loc:
+        try:
+            obj = obj[p] if isinstance(p, int) or isinstance(obj, dict) else getattr(obj, p)
+        except (AttributeError, IndexError, KeyError, TypeError):
+            return None
+    return obj
+
+
+def partial_problems(raw: Any) -> list[Problem]:
+    """The cross-field problems among the fields of ``raw`` that are valid on their own (a scenario with field
+    errors never reaches :meth:`Scenario._cross_field`)."""
+    return cross_field_problems(_Parts.of_raw(raw)) if isinstance(raw, dict) else []
+
+
+def cross_field_problems(p: _Parts) -> list[Problem]:
+    """Every rule between fields that ``p`` breaks, each as (loc, message).  A rule is checked only when the
+    fields it reads are valid and the rules it builds on pass (a body's material must resolve before the
+    material's properties are checked against the body, a box must fit ``dim`` before its corners are
+    compared), so that one mistake gives one error."""
+    out: list[Problem] = []
+
+    def bad(loc: Loc, msg: str) -> None:
+        out.append((loc, msg))
+
+    d = p.dim
+    for i, b in enumerate(p.bodies or []):
+        if b is None:
+            continue
+        where, at = f"bodies[{i}]", ("bodies", i)
+        mat = None  # the body's material, once it resolves to a valid one
+        if p.material_names is not None:
+            if b.material not in p.material_names:
+                bad(at + ("material",), f"{where}.material: {b.material!r} is not one of {sorted(p.material_names)}")
+            mat = p.materials.get(b.material)
+        shape_ok = True  # the shape's entries fit dim: its corners and extent can be checked
+        for fname in ("min", "max", "center"):
+            v = getattr(b.shape, fname, None)
+            if v is not None and d is not None and len(v) != d:
+                bad(at + ("shape", fname), f"{where}.shape.{fname}: needs {d} entries for dim={d}, got {len(v)}")
+                shape_ok = False
+        if b.shape.kind == "box" and shape_ok and len(b.shape.min) == len(b.shape.max):
+            if any(lo >= hi for lo, hi in zip(b.shape.min, b.shape.max)):
+                bad(at + ("shape",), f"{where}.shape: every min must be below its max")
+                shape_ok = False
+        elif b.shape.kind == "box":
+            shape_ok = False
+        if d is not None:
             if b.shape.kind == "cylinder" and d != 3:
-                raise ValueError(f"{where}.shape: cylinder needs dim=3 (use sphere for a disc in 2D)")
+                bad(at + ("shape",), f"{where}.shape: cylinder needs dim=3 (use sphere for a disc in 2D)")
             if b.shape.kind == "ring" and d == 1:
-                raise ValueError(f"{where}.shape: ring needs dim 2 or 3")
+                bad(at + ("shape",), f"{where}.shape: ring needs dim 2 or 3")
             if b.shape.kind == "ring" and d == 3 and b.shape.length is None:
-                raise ValueError(f"{where}.shape.length: a ring in 3D needs an axial length")
+                bad(at + ("shape", "length"), f"{where}.shape.length: a ring in 3D needs an axial length")
             if b.velocity is not None and len(b.velocity) != d:
-                raise ValueError(f"{where}.velocity: needs {d} entries for dim={d}, got {len(b.velocity)}")
-            if b.velocity_gradient is not None and (len(b.velocity_gradient) != d or any(len(r) != d for r in b.velocity_gradient)):
-                raise ValueError(f"{where}.velocity_gradient: needs a {d}x{d} matrix")
+                bad(at + ("velocity",), f"{where}.velocity: needs {d} entries for dim={d}, got {len(b.velocity)}")
+            g = b.velocity_gradient
+            if g is not None and (len(g) != d or any(len(r) != d for r in g)):
+                bad(at + ("velocity_gradient",), f"{where}.velocity_gradient: needs a {d}x{d} matrix")
             if b.velocity_mode is not None and d == 1:
-                raise ValueError(f"{where}.velocity_mode: needs dim 2 or 3")
+                bad(at + ("velocity_mode",), f"{where}.velocity_mode: needs dim 2 or 3")
             if b.angular_velocity is not None:
                 want = {1: 0, 2: 1, 3: 3}[d]
                 if len(b.angular_velocity) != want:
-                    raise ValueError(f"{where}.angular_velocity: needs {want} entries for dim={d}")
-            if b.initial_deviatoric_stress is not None:
-                s = b.initial_deviatoric_stress
-                if len(s) != d or any(len(r) != d for r in s):
-                    raise ValueError(f"{where}.initial_deviatoric_stress: needs a {d}x{d} matrix")
-                if any(abs(s[a][c] - s[c][a]) > 1e-9 * (1.0 + abs(s[a][c])) for a in range(d) for c in range(d)):
-                    raise ValueError(f"{where}.initial_deviatoric_stress: must be symmetric")
-                if self.materials[b.material].strength.kind == "none":
-                    raise ValueError(f"{where}.initial_deviatoric_stress: material {b.material!r} has no strength")
-            mat = self.materials[b.material]
-            if mat.eos.kind == "ideal_gas" and b.internal_energy is None and b.pressure is None:
-                raise ValueError(f"{where}.internal_energy: an ideal-gas body needs internal_energy or pressure")
-            if b.internal_energy is not None and b.pressure is not None:
-                raise ValueError(f"{where}.pressure: give internal_energy or pressure, not both")
-            if b.pressure is not None and mat.eos.kind not in ("ideal_gas", "stiffened_gas"):
-                raise ValueError(f"{where}.pressure: only gas EOS bodies (ideal_gas, stiffened_gas) take an initial pressure")
-            if b.velocity_field is not None and b.velocity_field.center is not None and len(b.velocity_field.center) != d:
-                raise ValueError(f"{where}.velocity_field.center: needs {d} entries for dim={d}")
-            if b.initial_damage is not None and mat.fracture.kind == "none":
-                raise ValueError(f"{where}.initial_damage: material {b.material!r} has no fracture model (needs grady_kipp)")
-            if b.pressure is not None and mat.eos.kind == "ideal_gas" and b.pressure < 0.0:
-                raise ValueError(f"{where}.pressure: an ideal gas cannot hold a negative pressure (e = p/((gamma-1) rho) < 0)")
-            if b.pressure is not None and mat.eos.kind == "stiffened_gas" and b.pressure <= -mat.eos.p_inf:
-                raise ValueError(f"{where}.pressure: must exceed -p_inf = {-mat.eos.p_inf:g} Pa (else c^2 <= 0)")
-            dx = b.dx or self.resolution.dx
-            if dx > 0.5 * _extent(b.shape):
-                raise ValueError(f"{where}.dx: spacing {dx:g} m is too coarse for the body (smallest extent {_extent(b.shape):g} m)")
-        names = [b.name for b in self.bodies]
+                    bad(at + ("angular_velocity",), f"{where}.angular_velocity: needs {want} entries for dim={d}")
+        s = b.initial_deviatoric_stress
+        if s is not None:
+            if d is not None and (len(s) != d or any(len(r) != d for r in s)):
+                bad(at + ("initial_deviatoric_stress",), f"{where}.initial_deviatoric_stress: needs a {d}x{d} matrix")
+            elif d is not None and any(abs(s[a][c] - s[c][a]) > 1e-9 * (1.0 + abs(s[a][c])) for a in range(d) for c in range(d)):
+                bad(at + ("initial_deviatoric_stress",), f"{where}.initial_deviatoric_stress: must be symmetric")
+            if mat is not None and mat.strength.kind == "none":
+                bad(at + ("initial_deviatoric_stress",), f"{where}.initial_deviatoric_stress: material {b.material!r} has no strength")
+        if mat is not None and mat.eos.kind == "ideal_gas" and b.internal_energy is None and b.pressure is None:
+            bad(at + ("internal_energy",), f"{where}.internal_energy: an ideal-gas body needs internal_energy or pressure")
+        if b.internal_energy is not None and b.pressure is not None:
+            bad(at + ("pressure",), f"{where}.pressure: give internal_energy or pressure, not both")
+        if mat is not None and b.pressure is not None:
+            if mat.eos.kind not in ("ideal_gas", "stiffened_gas"):
+                bad(at + ("pressure",), f"{where}.pressure: only gas EOS bodies (ideal_gas, stiffened_gas) take an initial pressure")
+            if mat.eos.kind == "ideal_gas" and b.pressure < 0.0:
+                bad(at + ("pressure",), f"{where}.pressure: an ideal gas cannot hold a negative pressure (e = p/((gamma-1) rho) < 0)")
+            if mat.eos.kind == "stiffened_gas" and b.pressure <= -mat.eos.p_inf:
+                bad(at + ("pressure",), f"{where}.pressure: must exceed -p_inf = {-mat.eos.p_inf:g} Pa (else c^2 <= 0)")
+        vf = b.velocity_field
+        if vf is not None and vf.center is not None and d is not None and len(vf.center) != d:
+            bad(at + ("velocity_field", "center"), f"{where}.velocity_field.center: needs {d} entries for dim={d}")
+        if mat is not None and b.initial_damage is not None and mat.fracture.kind == "none":
+            bad(at + ("initial_damage",), f"{where}.initial_damage: material {b.material!r} has no fracture model (needs grady_kipp)")
+        dx = b.dx or (p.resolution.dx if p.resolution is not None else None)
+        if shape_ok and dx is not None and dx > 0.5 * _extent(b.shape):
+            bad(at + ("dx",), f"{where}.dx: spacing {dx:g} m is too coarse for the body (smallest extent {_extent(b.shape):g} m)")
+    if p.bodies is not None:
+        names = [b.name for b in p.bodies if b is not None]
         if len(set(names)) != len(names):
-            raise ValueError("bodies: body names must be unique")
-        if self.physics.gravity.kind == "uniform" and len(self.physics.gravity.g) != d:
-            raise ValueError(f"physics.gravity.g: needs {d} entries for dim={d}")
-        if self.physics.kernel_gradient_correction and all(m.strength.kind == "none" for m in self.materials.values()):
-            raise ValueError("physics.kernel_gradient_correction: needs a material with strength (elastic or von_mises)")
-        if self.physics.correction_order == 2 and not self.physics.kernel_gradient_correction:
-            raise ValueError("physics.correction_order: 2 needs physics.kernel_gradient_correction = true (the stress "
-                             "divergence must use the velocity gradient's weights, or energy is not conserved)")
-        if self.physics.density == "summation" and any(m.strength.kind != "none" for m in self.materials.values()):
-            raise ValueError("physics.density: summation density is for fluids only; use continuity with strength")
-        if self.boundaries.periodic_x is not None:
-            if d != 1:
-                raise ValueError("boundaries.periodic_x: periodic boundaries are available in 1D only")
-            lo, hi = self.boundaries.periodic_x
-            if lo >= hi:
-                raise ValueError("boundaries.periodic_x: x_min must be below x_max")
-        for i, w in enumerate(self.boundaries.walls):
-            if len(w.point) != d or len(w.normal) != d:
-                raise ValueError(f"boundaries.walls[{i}]: point and normal need {d} entries")
+            bad(("bodies",), "bodies: body names must be unique")
+    # the rules over every material: only when all of them are valid
+    mats = list(p.materials.values()) if p.material_names is not None and set(p.materials) == p.material_names else None
+    if p.physics is not None:
+        ph = p.physics
+        if ph.gravity.kind == "uniform" and d is not None and len(ph.gravity.g) != d:
+            bad(("physics", "gravity", "g"), f"physics.gravity.g: needs {d} entries for dim={d}")
+        if mats is not None and ph.kernel_gradient_correction and all(m.strength.kind == "none" for m in mats):
+            bad(("physics", "kernel_gradient_correction"),
+                "physics.kernel_gradient_correction: needs a material with strength (elastic or von_mises)")
+        if ph.correction_order == 2 and not ph.kernel_gradient_correction:
+            bad(("physics", "correction_order"), "physics.correction_order: 2 needs physics.kernel_gradient_correction = true (the stress "
+                "divergence must use the velocity gradient's weights, or energy is not conserved)")
+        if mats is not None and ph.density == "summation" and any(m.strength.kind != "none" for m in mats):
+            bad(("physics", "density"), "physics.density: summation density is for fluids only; use continuity with strength")
+    if p.boundaries is not None:
+        if p.boundaries.periodic_x is not None:
+            lo, hi = p.boundaries.periodic_x
+            if d is not None and d != 1:
+                bad(("boundaries", "periodic_x"), "boundaries.periodic_x: periodic boundaries are available in 1D only")
+            elif lo >= hi:
+                bad(("boundaries", "periodic_x"), "boundaries.periodic_x: x_min must be below x_max")
+        for i, w in enumerate(p.boundaries.walls):
+            if d is not None and (len(w.point) != d or len(w.normal) != d):
+                bad(("boundaries", "walls", i), f"boundaries.walls[{i}]: point and normal need {d} entries")
             if math.sqrt(sum(x * x for x in w.normal)) < 1e-12:
-                raise ValueError(f"boundaries.walls[{i}].normal: must not be zero")
-        if self.output.snapshot_interval > self.time.t_end:
-            raise ValueError("output.snapshot_interval: larger than time.t_end, no snapshot would be written")
-        if self.guards.min_neighbours >= self.guards.max_neighbours:
-            raise ValueError("guards.min_neighbours: must be below guards.max_neighbours")
-        for i, dep in enumerate(self.deposits):
-            if len(dep.center) != d:
-                raise ValueError(f"deposits[{i}].center: needs {d} entries for dim={d}, got {len(dep.center)}")
-        if self.integrator.fixed_dt is not None:
-            limit, who = _stability_limit(self)
-            if self.integrator.fixed_dt > limit:
-                raise ValueError(
-                    f"integrator.fixed_dt: {self.integrator.fixed_dt:g} s exceeds the explicit stability limit "
-                    f"h/(c + |v|) = {limit:.3g} s of body {who!r} (Courant number above 1 is unstable); "
-                    f"use at most {self.integrator.courant * limit:.3g} s or leave fixed_dt unset"
-                )
-        return self
+                bad(("boundaries", "walls", i, "normal"), f"boundaries.walls[{i}].normal: must not be zero")
+    if p.output is not None and p.time is not None and p.output.snapshot_interval > p.time.t_end:
+        bad(("output", "snapshot_interval"), "output.snapshot_interval: larger than time.t_end, no snapshot would be written")
+    if p.guards is not None and p.guards.min_neighbours >= p.guards.max_neighbours:
+        bad(("guards", "min_neighbours"), "guards.min_neighbours: must be below guards.max_neighbours")
+    for i, dep in enumerate(p.deposits or []):
+        if d is not None and len(dep.center) != d:
+            bad(("deposits", i, "center"), f"deposits[{i}].center: needs {d} entries for dim={d}, got {len(dep.center)}")
+    # the stability limit reads every body's material and spacing
+    if (p.integrator is not None and p.integrator.fixed_dt is not None and p.resolution is not None and p.bodies
+            and all(b is not None and p.materials.get(b.material) is not None for b in p.bodies)):
+        limit, who = _stability_limit(p)
+        if p.integrator.fixed_dt > limit:
+            bad(("integrator", "fixed_dt"),
+                f"integrator.fixed_dt: {p.integrator.fixed_dt:g} s exceeds the explicit stability limit "
+                f"h/(c + |v|) = {limit:.3g} s of body {who!r} (Courant number above 1 is unstable); "
+                f"use at most {p.integrator.courant * limit:.3g} s or leave fixed_dt unset")
+    return out
 
 
 def body_sound_speed(sc: "Scenario", b) -> float:
