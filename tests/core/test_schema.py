@@ -95,11 +95,13 @@ def test_preset_slot_with_a_new_kind_is_replaced_whole():
 
 
 def test_overriding_a_preset_density_moves_the_eos_reference_density():
-    try:
-        sc = scenario(lambda d: d["materials"]["rock"].update(density=2900.0))
-    except ValidationError:
-        return  # rejecting the inconsistent override is also acceptable
-    assert sc.materials["rock"].eos.rho0 == 2900.0
+    """A density override moves the EOS reference state with it (Material's preset merge), so that the
+    body starts at p = 0 and not compressed or stretched against the preset's rho0."""
+    sc = scenario(lambda d: d["materials"]["rock"].update(density=2900.0))
+    m = sc.materials["rock"]
+    assert m.density == m.eos.rho0 == 2900.0
+    assert LIBRARY["basalt"]["eos"]["rho0"] == 2700.0  # the library keeps its own
+    assert m.eos.A == LIBRARY["basalt"]["eos"]["A"]  # and the other constants stay the preset's
 
 
 # ---------------------------------------------------------------------------------------------

@@ -59,9 +59,10 @@ def test_rubber_rings_rebound_with_artificial_stress(tmp_path):
     v1 = _com_vx(rd, rd.n_snapshots - 1)
     v2 = _com_vx(rd, rd.n_snapshots - 2)
     assert v0[0] > 0 > v0[1]
-    assert v1[0] < -0.3 * v0[0] and v1[1] > 0.3 * v0[0], v1  # each ring's centre of mass has reversed
+    # each ring's centre of mass has reversed; regression band: measured 2026-12-16 rebound 176.0 of 237.9 m/s (0.74)
+    assert v1[0] < -0.6 * v0[0] and v1[1] > 0.6 * v0[0], v1
     assert abs(v1[0] - v2[0]) < 0.02 * abs(v1[0])  # separated: no more contact force
-    assert result.accuracy["energy_error"] < 0.03
+    assert result.accuracy["energy_error"] < 1e-5  # measured 2.0e-6 (AV heat stays in the total)
     assert result.accuracy["momentum_drift"] < 1e-10
     assert _closest_same_ring(rd) > 0.5
 
@@ -69,6 +70,7 @@ def test_rubber_rings_rebound_with_artificial_stress(tmp_path):
 def test_rubber_rings_without_artificial_stress_show_the_tensile_instability(tmp_path):
     """Plain SPH: particles of a ring clump in tension, pairs far closer than the lattice spacing."""
     sc, result, rd = _rings(tmp_path, artificial_stress=False, t_end=1.6e-4)
+    assert result.status == "succeeded", (result.error, result.diagnostic)  # the clumping is not a crash
     assert _closest_same_ring(rd) < 0.35
 
 
@@ -84,15 +86,17 @@ def test_prestressed_disc_rigid_rotation_keeps_invariants_and_turns_the_stress(t
         szz = -(s[:, 0, 0] + s[:, 1, 1])
         return 0.5 * (s[:, 0, 0] ** 2 + s[:, 1, 1] ** 2 + szz**2 + 2 * s[:, 0, 1] ** 2)
 
-    np.testing.assert_allclose(j2(s1), j2(s0), rtol=0.01)
+    # measured 2026-12-16 (the time integration's error of the rotation): J2 4.4e-8, diagonal 2.2e-8,
+    # off-diagonal 7.7e-6 of S, pure shear at the eighth turn 1.1e-8; a lost Jaumann term is O(1)
+    np.testing.assert_allclose(j2(s1), j2(s0), rtol=2e-7)
     s_ref = 1e7
     # a quarter turn: S' = R S R^T with R a 90 degree rotation swaps the diagonal
-    np.testing.assert_allclose(s1[:, 0, 0], -s_ref, rtol=0.01)
-    np.testing.assert_allclose(s1[:, 1, 1], s_ref, rtol=0.01)
-    assert np.max(np.abs(s1[:, 0, 1])) < 0.01 * s_ref
+    np.testing.assert_allclose(s1[:, 0, 0], -s_ref, rtol=1e-7)
+    np.testing.assert_allclose(s1[:, 1, 1], s_ref, rtol=1e-7)
+    assert np.max(np.abs(s1[:, 0, 1])) < 4e-5 * s_ref
     # halfway (an eighth of a turn) the stress is pure shear of the same magnitude
     mid = rd.snapshot(rd.n_snapshots // 2, ["deviatoric_stress"])["deviatoric_stress"]
-    np.testing.assert_allclose(np.abs(mid[:, 0, 1]), s_ref, rtol=0.01)
+    np.testing.assert_allclose(np.abs(mid[:, 0, 1]), s_ref, rtol=5e-8)
 
 
 @pytest.mark.parametrize("scheme", ["predictor_corrector", "leapfrog"])

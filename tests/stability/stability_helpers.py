@@ -72,7 +72,10 @@ def measure(result, rd: ResultReader) -> dict:
 
 def check(result, rd: ResultReader, *, energy: float, momentum: float, q_floor: float,
           nb: tuple[int, int], dt_floor: float) -> dict:
-    """Assert the common stability figures; returns them (printed with -s for docs/stability.md)."""
+    """Assert the common stability figures; returns them (printed with -s for docs/stability.md).
+
+    Each test's energy ceiling is 3-5 times the error it measured, noted beside it with the date; momentum is
+    conserved to round-off by the antisymmetric pair terms (measured 5e-18 .. 7e-16 of sum m|v|), bounded at 5e-15."""
     assert result.status == "succeeded", (result.error, result.diagnostic)
     assert all_finite(rd)
     m = measure(result, rd)

@@ -17,7 +17,7 @@ def test_iron_into_foam_keeps_the_interface(tmp_path):
     # number-density continuity keeps the shocked foam's density (and so its pressure) at what its particle spacing
     # gives, where the volume-weighted one overestimated it through the shock (issue #15) and held pairs apart
     # (q_min 0.20). A pairing instability would lock such pairs: at the end no pair is closer than 0.15 h.
-    m = check(result, rd, energy=1e-5, momentum=1e-14, q_floor=0.03, nb=(3, 45), dt_floor=0.3)
+    m = check(result, rd, energy=8e-6, momentum=5e-15, q_floor=0.03, nb=(3, 45), dt_floor=0.3)
     assert rd.series()["min_pair_distance_over_h"][-1] > 0.15, m  # measured 0.23
     r0 = 0.002
     first = rd.snapshot(0, ["mass", "material_id"])

@@ -26,8 +26,8 @@ def test_expansion_with_variable_h_keeps_neighbours_and_positive_pressure(tmp_pa
     # SPH div v, which a free surface underestimates); the bulk figures are checked from the snapshots
     sc = hard("gas_expansion_2d", guards={"min_neighbours": 0})
     result, rd = run(sc, tmp_path, "variable.h5")
-    # measured (1,264 particles): energy 1e-5, momentum 1e-17, q_min 0.41, nb 0..25, dt ratio 0.53
-    check(result, rd, energy=1e-3, momentum=1e-12, q_floor=0.3, nb=(0, 40), dt_floor=0.3)
+    # measured 2026-12-16 (1,264 particles): energy 9.1e-6, momentum 4.7e-18, q_min 0.32, nb 8..24, dt ratio 0.93
+    check(result, rd, energy=4e-5, momentum=5e-15, q_floor=0.3, nb=(0, 40), dt_floor=0.3)
     st = _stats(rd)
     fixed = _stats(run(hard("gas_expansion_2d", resolution={"variable_h": False}, guards={"min_neighbours": 0}),
                        tmp_path, "fixed.h5")[1])

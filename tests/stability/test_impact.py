@@ -18,8 +18,9 @@ def basalt_hugoniot_pressure(material, up: float) -> float:
 def test_hypervelocity_basalt_impact_stays_stable(tmp_path):
     sc = hard("hypervelocity_basalt", output={"snapshot_interval": 5e-8})  # the contact's peak is ~0.1 us wide
     result, rd = run(sc, tmp_path)
-    # measured (dx = 1 mm, 2,104 particles): energy 3.0e-5, momentum 1.2e-15, q_min 0.27, nb 18..84, dt ratio 0.038
-    check(result, rd, energy=1e-3, momentum=1e-12, q_floor=0.15, nb=(8, 120), dt_floor=0.01)
+    # measured 2026-12-16 (dx = 1 mm, 2,104 particles): energy 2.4e-5, momentum 7.4e-16, q_min 0.24, nb 18..84,
+    # dt ratio 0.042
+    check(result, rd, energy=1e-4, momentum=5e-15, q_floor=0.15, nb=(8, 120), dt_floor=0.01)
     # symmetric impact at 5 km/s: u_p = 2.5 km/s, planar Tillotson Hugoniot 48.1 GPa
     p_h = basalt_hugoniot_pressure(sc.materials["basalt"], 2500.0)
     assert 47e9 < p_h < 49.5e9

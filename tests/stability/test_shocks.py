@@ -25,8 +25,8 @@ def sedov_peak_radius(snap, width=0.01):
 def test_sedov_blast_radius_follows_the_similarity_solution(tmp_path):
     sc = hard("sedov_blast_2d")
     result, rd = run(sc, tmp_path)
-    # measured (2,500 particles): energy 3e-4, momentum 1e-17, q_min 0.26, nb 7..33, dt ratio 0.5
-    check(result, rd, energy=2e-3, momentum=1e-12, q_floor=0.15, nb=(3, 60), dt_floor=0.1)
+    # measured 2026-12-16 (2,500 particles): energy 1.2e-4, momentum 1.3e-17, q_min 0.26, nb 7..32, dt ratio 1.0
+    check(result, rd, energy=5e-4, momentum=5e-15, q_floor=0.15, nb=(3, 60), dt_floor=0.1)
     assert abs(sedov_xi0(2) - 1.004) < 2e-3
     times = rd.times()[1:]
     radii = np.array([sedov_peak_radius(rd.snapshot(k, ["position", "density"])) for k in range(1, rd.n_snapshots)])
@@ -42,17 +42,21 @@ def test_sedov_blast_radius_follows_the_similarity_solution(tmp_path):
 
 
 def test_sedov_top_hat_deposit_keeps_internal_energy_positive(tmp_path):
-    sc = hard("sedov_blast_2d", deposits=[{"center": [0.0, 0.0], "radius": 0.04, "energy": 1.0}], time={"t_end": 0.025})
+    sc = hard("sedov_blast_2d", deposits=[{"center": [0.0, 0.0], "radius": 0.04, "energy": 1.0}], time={"t_end": 0.025},
+             output={"snapshot_interval": 0.005})
     result, rd = run(sc, tmp_path)
-    e = rd.snapshot(rd.n_snapshots - 1, ["internal_energy"])["internal_energy"]
-    assert e.min() >= 0.0, e.min()  # measured -6.1 J/kg at 4 particles diagonal to the hot spot
+    assert result.status == "succeeded", (result.error, result.diagnostic)
+    # every snapshot: the symmetric (T_i + T_j)/2 work term drove 4 particles diagonal to the hot spot to
+    # -6.1 J/kg; the own-stress form of docs/physics.md section 3 keeps e >= 0 throughout
+    e_min = [float(rd.snapshot(k, ["internal_energy"])["internal_energy"].min()) for k in range(rd.n_snapshots)]
+    assert rd.n_snapshots == 6 and min(e_min) >= 0.0, e_min
 
 
 def test_noh_implosion_reaches_the_strong_shock_state(tmp_path):
     sc = hard("noh_implosion_2d")
     result, rd = run(sc, tmp_path)
-    # measured (5,024 particles): energy 3e-5, momentum 5e-17, q_min 0.43, nb 10..29, dt ratio 0.29
-    check(result, rd, energy=1e-3, momentum=1e-12, q_floor=0.25, nb=(5, 45), dt_floor=0.1)
+    # measured 2026-12-16 (5,024 particles): energy 3.5e-5, momentum 4.2e-17, q_min 0.43, nb 8..24, dt ratio 0.40
+    check(result, rd, energy=1.5e-4, momentum=5e-15, q_floor=0.25, nb=(5, 45), dt_floor=0.1)
     t = rd.times()[-1]
     snap = rd.snapshot(rd.n_snapshots - 1, ["position", "density", "internal_energy", "pressure"])
     r = np.sqrt((snap["position"] ** 2).sum(1))

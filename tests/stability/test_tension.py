@@ -35,8 +35,8 @@ def _plate(tmp_path, with_stress: bool, pairs: str = "all"):
 
 def test_plate_in_tension_with_artificial_stress_springs_back_without_clumping(tmp_path):
     result, rd = _plate(tmp_path, True)
-    # measured: energy 1.5e-6, momentum 6e-17, q_min 0.17, nb 5..31, dt ratio 0.52
-    check(result, rd, energy=1e-3, momentum=1e-12, q_floor=0.1, nb=(3, 40), dt_floor=0.3)
+    # measured 2026-12-16: energy 1.3e-5, momentum 7.0e-18, q_min 0.20, nb 5..31, dt ratio 0.89
+    check(result, rd, energy=5e-5, momentum=5e-15, q_floor=0.1, nb=(3, 40), dt_floor=0.3)
     c = clumping(rd)
     half = [rd.snapshot(k, ["position"])["position"][:, 0].max() for k in (0, rd.n_snapshots - 1)]
     print("nn_min/dx", c[:, 0].min(), "clumped", c[:, 1].max(), "half-length", half)
