@@ -62,9 +62,11 @@ def test_elastic_wave_front_speed_and_stress(tmp_path):
     x = s["position"][:, 0]
     sigma = -s["pressure"] + s["deviatoric_stress"][:, 0, 0]
     front = measure_front(x, s["velocity"][:, 0], ahead=0.0, behind=2.0)
+    print("elastic wave: front / c_L t", front["position"] / (ref["c_L"] * t))
     assert front["position"] / (ref["c_L"] * t) == pytest.approx(1.0, abs=0.02)
     behind = (x > 0.01) & (x < front["position"] - 0.02)
     assert behind.sum() > 50
+    print("elastic wave: stress / rho c_L v0", -np.mean(sigma[behind]) / ref["stress"])
     assert -np.mean(sigma[behind]) / ref["stress"] == pytest.approx(1.0, abs=0.03)
 
 
@@ -89,6 +91,7 @@ def test_plate_impact_elastic_precursor_at_hel(tmp_path):
     assert x_e - x_p > 0.01  # the precursor runs ahead (c_L vs the plastic wave)
     window = (x > x_p + 0.3 * (x_e - x_p)) & (x < x_e - 0.3 * (x_e - x_p))
     assert window.sum() >= 10
+    print("plate impact: precursor stress / HEL", np.median(comp[window]) / hel)
     assert np.median(comp[window]) / hel == pytest.approx(1.0, abs=0.03)
 
 
