@@ -91,7 +91,7 @@ class Stack:
                   "PYTHONUNBUFFERED": "1"})
         # OpenMP where the OS has it (0.15 against 2.4 ms per step of Sod under workqueue); a bounded spin
         # (GOMP_SPINCOUNT, about 0.3 ms) before a waiting thread sleeps: the parallel regions of a step hand
-        # over in 4 us instead of the 80 us of a futex wake-up (docs/performance.md §12), and an idle worker
+        # over in 4 us instead of the 80 us of a futex wake-up (docs/performance.md section 1, benchmarks/omp_region.py), and an idle worker
         # does not spin; safe under prefork because the solver only ever runs in the forked pool child
         # (stack.md §3d)
         e.setdefault("NUMBA_THREADING_LAYER_PRIORITY", "omp tbb workqueue")

@@ -259,9 +259,9 @@ def limit_violations(sc: Scenario, est: dict, limits: dict | None = None, memory
 #
 # A step is two right-hand sides (every integrator) over N particles with n_nb neighbours each (lattice points
 # within the kernel support), plus the particle loops (stages, corrections, record, guards) and a fixed cost
-# of the parallel regions. Per-pair costs are the 1-thread whole-step rates of benchmarks/results/core.json
-# (docs/performance.md section 2: 2D elastic 32-38 M pairs/s, 3D elastic 22-24 M/s, 3D fracture 20-24 M/s),
-# the per-particle and per-step terms from benchmarks/cost_model.py's fit of the shipped examples
+# of the parallel regions. Per-pair costs are whole-step rates per pair of one right-hand side, 1 thread (two
+# right-hand sides a step; docs/performance.md section 4 counts pair interactions per step), and the
+# per-particle and per-step terms come from benchmarks/cost_model.py's fit of the shipped examples
 # (benchmarks/results/cost_model.json).
 
 #: seconds per pair interaction of one right-hand side, 1 thread, by dimension (elastic; fluids alike)
@@ -291,7 +291,7 @@ FRAGMENTS_PER_PARTICLE = 5.0e-7
 FRAGMENTS_FIRST_SECONDS = 0.5  # the fragment search's own Numba functions, loaded from the cache once a process
 #: spread of a prediction: the range is [point / SPREAD, point * SPREAD] for the terms the model knows
 SPREAD = 1.5
-#: thread efficiency of the pair loop (two threads on two free cores: 1.7x; docs/performance.md section 4)
+#: thread efficiency of the pair loop (two threads on two free cores: 1.6-1.9x; docs/performance.md section 6)
 THREAD_EFFICIENCY = 0.85
 
 
