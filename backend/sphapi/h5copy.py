@@ -15,6 +15,10 @@ group's commit dataset (the writer flushes that one last; see ``sphcore.io``):
 ==================  =========================================================================
 
 :func:`repair` replaces a killed attempt's file in place (atomically, by rename) with such a copy.
+
+Every open here holds ``sphcore.io.open_exclusively`` like ``ResultReader`` does: HDF5 shares one open file
+among a process's handles, so an open while another thread has the file open would see that handle's
+(stale) view, and a plain open would be refused for the other handle's SWMR flag.
 """
 
 from __future__ import annotations
@@ -26,16 +30,19 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from sphcore.io import open_exclusively
+
 ROW_BYTES = 64 * 2**20  # copy at most this many bytes of a dataset at once
 
 
 def opens_plainly(path: str | os.PathLike) -> bool:
     """True if ``h5py.File(path, "r")`` opens the file (closed cleanly, no writer flags set)."""
-    try:
-        with h5py.File(path, "r"):
-            return True
-    except OSError:
-        return False
+    with open_exclusively(path):
+        try:
+            with h5py.File(path, "r"):
+                return True
+        except OSError:
+            return False
 
 
 def _limits(src: h5py.File) -> dict[str, int]:
@@ -96,7 +103,8 @@ def _copy_dataset(d: h5py.Dataset, dst_parent: h5py.Group, name: str, n: int | N
 def committed_copy(src_path: str | os.PathLike, dst_path: str | os.PathLike) -> int:
     """Write the committed content of ``src_path`` (live, killed or finished) to a new file ``dst_path``
     that opens plainly; returns the number of snapshots it holds."""
-    with h5py.File(src_path, "r", libver="latest", swmr=True) as src, h5py.File(dst_path, "x") as dst:
+    with open_exclusively(src_path), h5py.File(src_path, "r", libver="latest", swmr=True) as src, \
+            h5py.File(dst_path, "x") as dst:
         limits = _limits(src)
         for k, v in src.attrs.items():
             dst.attrs[k] = v

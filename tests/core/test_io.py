@@ -210,6 +210,75 @@ def test_reader_follows_a_live_writer(tmp_path):
         proc.kill()
 
 
+def test_a_reader_opened_while_another_thread_reads_the_file_sees_every_committed_snapshot(tmp_path):
+    """HDF5 shares one open file, metadata cache included, among a process's handles: a reader opened while
+    another thread still had the file open saw that handle's snapshot count, not what the writer committed
+    since (2 of 4 here, before ``sphcore.io.open_exclusively``; an API serving a live job listed 26 of 31
+    snapshots after its end).  Now the second open waits for the first reader to close, then sees all."""
+    import threading
+
+    p, proc = start_writer(tmp_path, "step")
+
+    def go(k):
+        proc.stdin.write("go\n")
+        proc.stdin.flush()
+        assert proc.stdout.readline().strip() == str(k)
+
+    try:
+        go(0), go(1)
+        held, release = threading.Event(), threading.Event()
+        first: dict = {}
+
+        def holder():  # e.g. a request reading a snapshot
+            with ResultReader(p) as r:
+                first["n"] = r.n_snapshots
+                held.set()
+                release.wait(30)
+
+        second: dict = {}
+
+        def opener():  # e.g. the snapshot list, asked for meanwhile
+            with ResultReader(p) as r:
+                second["n"] = r.n_snapshots
+                second["times"] = r.times().tolist()
+
+        t1 = threading.Thread(target=holder)
+        t1.start()
+        assert held.wait(30) and first["n"] == 2
+        go(2), go(3)
+        t2 = threading.Thread(target=opener)
+        t2.start()
+        t2.join(0.5)
+        waited = t2.is_alive()  # it waits for the holder instead of sharing the holder's view
+        release.set()
+        t1.join(30), t2.join(30)
+        assert second["n"] == 4 and second["times"] == [0.0, 0.5, 1.0, 1.5], second
+        assert waited
+        # reentrant within a thread; a holder that never lets go makes others fail, not read stale data
+        from sphcore.io import open_exclusively
+
+        with ResultReader(p) as a, ResultReader(p) as b:
+            assert a.n_snapshots == b.n_snapshots == 4
+            err: list = []
+            t3 = threading.Thread(target=lambda: err.append(pytest.raises(TimeoutError, _open_briefly, p)))
+            t3.start()
+            t3.join(30)
+            assert err and "kept it open" in str(err[0].value)
+        with open_exclusively(p):  # released: free again
+            pass
+    finally:
+        proc.stdin.write("stop\n")
+        proc.stdin.flush()
+        proc.wait(timeout=30)
+
+
+def _open_briefly(p):
+    from sphcore.io import open_exclusively
+
+    with open_exclusively(p, wait=0.2):
+        pass
+
+
 def test_every_flushed_snapshot_survives_sigkill(tmp_path):
     p, proc = start_writer(tmp_path, "run")
     reported = [proc.stdout.readline().strip() for _ in range(6)]

@@ -493,3 +493,79 @@ def test_last_event_id_replays_what_a_client_missed(live_service):
     later = [e for e in first if key(e) > key(from_redis[k])]
     assert [(e["event"], e["data"]) for e in again] == [(e["event"], e["data"]) for e in later]
     assert [e["id"] for e in again] == [e["id"] for e in later]
+
+
+def test_done_arrives_after_the_final_snapshot_is_listed(live_service):
+    """Issue #19: a client following a job live lists the snapshots when ``done`` arrives (as the job page
+    does).  That list must already hold all ``n_snapshots`` of the job record, the last at t_end, also while
+    other requests read the same result file (the viewer's snapshot and series fetches, downloads).
+
+    The worker closes the file, then commits the job, then publishes ``done``; what listed 26-30 of 31 here
+    (7 of 15 runs, 2026-12-16) was the API's HDF5 handles sharing a stale view of the file
+    (``sphcore.io.open_exclusively``).  A worker that published ``done`` before writing its last snapshot
+    fails this test too (checked by moving the publish)."""
+    t_end, interval = 0.3, 0.01
+    tok = live_service.user_token("alice")
+    stop = threading.Event()
+    fetched, errors = [0, 0], []
+
+    def viewer(c, job_id):  # the newest snapshot and the series, over and over, like a browser following live
+        while not stop.is_set():
+            try:
+                r = c.get(f"{API}/jobs/{job_id}/snapshots")
+                assert r.status_code in (200, 409), r.text  # 409: the file is being created
+                idx = r.json() if r.status_code == 200 else []
+                if idx:
+                    r = c.get(f"{API}/jobs/{job_id}/snapshots/{idx[-1]['index']}",
+                              params={"fields": "position,density,velocity_magnitude"})
+                    assert r.status_code == 200, r.text
+                assert c.get(f"{API}/jobs/{job_id}/series").status_code in (200, 404, 409)
+                fetched[0] += 1
+            except Exception as exc:  # noqa: BLE001
+                errors.append(repr(exc))
+                return
+
+    def downloader(c, job_id):  # the HDF5 file of the running job, over and over (the page's download link)
+        while not stop.is_set():
+            try:
+                r = c.get(f"{API}/jobs/{job_id}/result.h5")
+                assert r.status_code in (200, 404, 409), r.status_code
+                fetched[1] += 1
+            except Exception as exc:  # noqa: BLE001
+                errors.append(repr(exc))
+                return
+
+    with live_service.client(tok) as c:
+        job = submit(c, sod(dx=0.0005, t_end=t_end, interval=interval), name="done-after-last-snapshot")
+        live_service.wait_status(job["id"], {"running", "succeeded", "failed"}, timeout=60, token=tok)
+        clients = [live_service.client(tok) for _ in range(4)]
+        readers = [threading.Thread(target=f, args=(rc, job["id"]), daemon=True)
+                   for f, rc in zip((viewer, viewer, downloader, downloader), clients)]
+        for t in readers:
+            t.start()
+        listed = {}
+
+        def at_done(ev):
+            if ev["event"] == "done":  # what the page does on done: the job record, then the snapshot list
+                listed["job"] = c.get(f"{API}/jobs/{job['id']}").json()
+                listed["snaps"] = c.get(f"{API}/jobs/{job['id']}/snapshots").json()
+                return True
+            return False
+
+        try:
+            events = read_events(c, f"{API}/jobs/{job['id']}/events", stop=at_done, timeout=120)
+        finally:
+            stop.set()
+            for t in readers:
+                t.join(30)
+            for rc in clients:
+                rc.close()
+    assert not errors, errors
+    assert events[-1]["event"] == "done" and events[-1]["data"]["status"] == "succeeded", events[-1]
+    j, snaps = listed["job"], listed["snaps"]
+    n = int(round(t_end / interval)) + 1
+    assert j["status"] == "succeeded" and j["n_snapshots"] == n, j
+    assert [s["index"] for s in snaps] == list(range(n)), f"listed {len(snaps)} of {n} at done; rounds {fetched}"
+    assert snaps[-1]["time"] == pytest.approx(t_end, rel=1e-9)
+    # the snapshot events the stream carried name the same snapshots
+    assert [e["data"]["index"] for e in events if e["event"] == "snapshot"][-1] == n - 1

@@ -14,21 +14,32 @@ h5py 3.16 / HDF5 2.0, see the reference ``stack.md`` section 4):
   dataset ``attr_updates/json`` instead, and the reader merges them over the root attributes;
 * readers open with ``swmr=True`` read-only, which also works on a file whose writer was
   SIGKILLed (a plain open refuses such a file).  A crashed file is never reopened for writing:
-  a resumed run writes a new file.
+  a resumed run writes a new file;
+* within one process, HDF5 shares one open file, metadata cache included, among every handle of
+  that file: a reader opened while another handle is open sees the dataset lengths that handle
+  cached, not what the writer committed since (even after the writer closed the file).  So at most
+  one thread of a process has a result file open at a time (:func:`open_exclusively`, which
+  :class:`ResultReader` holds for its lifetime); see ``tests/core/test_io.py``.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import hashlib
+import contextlib
 import json
+import logging
 import os
+import threading
+import time
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 from xml.sax.saxutils import escape, quoteattr
 
 import h5py
 import numpy as np
+
+log = logging.getLogger(__name__)
 
 FORMAT = "sphlab-results"
 FORMAT_VERSION = 1
@@ -358,12 +369,80 @@ class ResultWriter:
 
 
 # =============================================================================================
+#: how long an open waits for another thread of this process to close the same file
+OPEN_WAIT_SECONDS = 30.0
+
+_open_cond = threading.Condition()
+_open_by: dict[str, tuple[int, int]] = {}  # resolved path -> (thread ident, nesting depth)
+
+
+def _open_key(path: str | os.PathLike) -> str:
+    return os.path.realpath(path)
+
+
+def _acquire_open(key: str, wait: float) -> None:
+    me = threading.get_ident()
+    deadline = time.monotonic() + wait
+    with _open_cond:
+        while True:
+            cur = _open_by.get(key)
+            if cur is None or cur[0] == me:  # free, or held by this thread (a nested open shares its view)
+                _open_by[key] = (me, (cur[1] if cur else 0) + 1)
+                return
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError(f"{key}: another thread of this process has kept it open for {wait:g} s")
+            _open_cond.wait(left)
+
+
+def _release_open(key: str) -> None:
+    with _open_cond:
+        cur = _open_by.get(key)
+        if cur is None:
+            return
+        if cur[1] > 1:
+            _open_by[key] = (cur[0], cur[1] - 1)
+        else:
+            del _open_by[key]
+            _open_cond.notify_all()
+
+
+@contextlib.contextmanager
+def open_exclusively(path: str | os.PathLike, wait: float | None = None):
+    """Hold ``path`` for HDF5 reading in this thread: other threads of the process wait (up to ``wait``
+    seconds, default :data:`OPEN_WAIT_SECONDS`, then ``TimeoutError``) until it is released.
+
+    HDF5 gives a handle opened while another handle of the same file is open in the process the first
+    one's metadata cache; with a SWMR writer in another process that is a stale view: the snapshots
+    committed since are missing.  Opening only while no other thread holds the file makes every open
+    see what is committed at that moment.  Reentrant within a thread."""
+    key = _open_key(path)
+    _acquire_open(key, OPEN_WAIT_SECONDS if wait is None else wait)
+    try:
+        yield
+    finally:
+        _release_open(key)
+
+
+# =============================================================================================
 class ResultReader:
     """SWMR reader (read-only, ``swmr=True``): a finished, a live or a crashed run's file."""
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
-        self._file = h5py.File(self.path, "r", libver="latest", swmr=True)
+        # held until close(): no other thread of this process opens the file meanwhile (see open_exclusively)
+        self._gate: str | None = None
+        key = _open_key(self.path)
+        _acquire_open(key, OPEN_WAIT_SECONDS)
+        self._gate = key
+        try:
+            self._file = h5py.File(self.path, "r", libver="latest", swmr=True)
+            self._init()
+        except BaseException:
+            self.close()
+            raise
+
+    def _init(self) -> None:
         f = self._file
         self._root = {k: _decode_attr(v) for k, v in f.attrs.items()}
         for key in json.loads(self._root.pop("json_attributes", "[]")):
@@ -471,8 +550,20 @@ class ResultReader:
         return state
 
     def close(self) -> None:
-        if self._file.id.valid:
-            self._file.close()
+        f = getattr(self, "_file", None)
+        try:
+            if f is not None and f.id.valid:
+                f.close()
+        finally:
+            gate, self._gate = getattr(self, "_gate", None), None
+            if gate is not None:
+                _release_open(gate)
+
+    def __del__(self) -> None:  # a reader dropped without close() must not keep other threads waiting
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
 
     def __enter__(self) -> "ResultReader":
         return self
