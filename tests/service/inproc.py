@@ -10,9 +10,13 @@ from sphapi.security import create_user
 class RecordingSender:
     def __init__(self):
         self.sent: list[tuple[str, int]] = []
+        self.probes: list[str] = []
 
     def send(self, job_id, attempt):
         self.sent.append((job_id, attempt))
+
+    def send_probe(self, study_id):
+        self.probes.append(study_id)
 
 
 class RecordingPublisher:

@@ -27,20 +27,42 @@ def submit(c, sc, **kw):
     return r.json()
 
 
-def test_health_and_frontend_absent(live_service):
+def test_health_and_frontend_absent(live_service, tmp_path):
     import sphapi
+    from fastapi.testclient import TestClient
+
+    from sphapi.main import create_app
+
+    from .inproc import make_app
 
     with live_service.client() as c:
         h = c.get(f"{API}/health").json()
         assert h["ok"] is True and h["version"] == sphapi.__version__ and len(h["instance"]) == 16
-        built = (live_service.settings.frontend_dist / "index.html").is_file()
-        r = c.get("/")
-        if built:
-            assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
-        else:  # no front end built: nothing is served at /, and API misses stay JSON 404s
-            assert r.status_code == 404 and not r.headers.get("content-type", "").startswith("text/html")
         r = c.get(f"{API}/no-such-endpoint")
         assert r.status_code == 404 and r.headers["content-type"] == "application/json"
+        # the live service serves the front end exactly when it is built
+        built = (live_service.settings.frontend_dist / "index.html").is_file()
+        r = c.get("/")
+        assert (r.status_code, r.headers["content-type"].startswith("text/html")) == ((200, True) if built else (404, False))
+    # front end absent: an app whose frontend_dist has no index.html mounts nothing at /, so / and the client-side
+    # routes are the API's plain JSON 404, and the API still answers
+    app, *_ = make_app(tmp_path)
+    assert not (app.state.settings.frontend_dist / "index.html").exists()
+    c = TestClient(app)
+    assert c.get(f"{API}/health").json()["ok"] is True
+    for path in ("/", "/index.html", "/jobs"):
+        r = c.get(path)
+        assert (r.status_code, r.headers["content-type"], r.json()) == (404, "application/json", {"detail": "Not Found"}), path
+    # the same settings with a built front end serve it there (the 404s above are its absence)
+    dist = tmp_path / "dist"
+    dist.mkdir()
+    (dist / "index.html").write_text("<!doctype html><title>sphlab</title>")
+    c = TestClient(create_app(app.state.settings.model_copy(update={"frontend_dist": dist}), sender=app.state.sender,
+                              publisher=app.state.publisher, reaper=False))
+    for path in ("/", "/jobs"):
+        r = c.get(path)
+        assert r.status_code == 200 and r.headers["content-type"].startswith("text/html"), path
+        assert r.text == "<!doctype html><title>sphlab</title>", path
 
 
 def test_401_without_token(live_service):
@@ -284,10 +306,11 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
             assert time.monotonic() - t0 < 60
             time.sleep(0.05)
     first_worker = j["worker"]
-    live_service.kill_worker("w1")
-    t_kill = time.monotonic()
     import datetime as dt
 
+    started_1 = dt.datetime.fromisoformat(j["started_at"])
+    live_service.kill_worker("w1")
+    t_kill = time.monotonic()
     kill_at = dt.datetime.now(dt.timezone.utc)
     a1 = live_service.results_dir / job["id"] / "attempt-1.h5"
     from sphcore.io import ResultReader
@@ -339,9 +362,17 @@ def test_worker_sigkill_detected_resumed_once_and_equal_to_uninterrupted(live_se
     assert n1 >= 3
     for f in ("position", "velocity", "density", "internal_energy"):
         np.testing.assert_allclose(fin[f], fref[f], rtol=1e-9, atol=1e-12, err_msg=f)
-    # never twice at once: the dead attempt's file stopped growing at the kill, one attempt-2 claim
+    # never twice at once: the dead attempt's file stopped growing at the kill, one attempt-2 claim, and the
+    # service's records put attempt 1 (claim .. last heartbeat) wholly before attempt 2 (claim .. finish):
+    # its last heartbeat came before the kill, the reaper saw it lost after that, and attempt 2 was claimed later
     assert n1 == n_at_kill
     assert [a["attempt"] for a in j2["attempts"]] == [1] and "heartbeat" in j2["attempts"][0]["reason"]
+    rec = j2["attempts"][0]
+    assert rec["worker"] == first_worker
+    last_beat_1, lost_at = dt.datetime.fromisoformat(rec["last_heartbeat"]), dt.datetime.fromisoformat(rec["detected_at"])
+    started_2, finished_2 = dt.datetime.fromisoformat(j2["started_at"]), dt.datetime.fromisoformat(j2["finished_at"])
+    assert started_1 <= last_beat_1 <= kill_at < lost_at <= started_2 < finished_2, \
+        (started_1, last_beat_1, kill_at, lost_at, started_2, finished_2)
     with live_service.db() as db:
         row = db.get(Job, job["id"])
         assert row.lease_owner is None and row.status == "succeeded"
@@ -468,9 +499,28 @@ def test_cli_client_submit_wait_jobs_fetch(live_service, tmp_path):
     assert r.returncode == 0 and json.loads(r.stdout)["items"][0]["id"] == jid
     r = run("fetch", jid, "-o", str(tmp_path / "r.h5"))
     assert r.returncode == 0, r.stderr
-    with h5py.File(tmp_path / "r.h5", "r") as h:
-        assert h.attrs["job_id"] == jid and h["snapshots/time"].shape[0] >= 2
-        assert h["snapshots/position"].shape[0] == h["snapshots/time"].shape[0]
+    with live_service.client(live_service.user_token("alice")) as c:
+        j = c.get(f"{API}/jobs/{jid}").json()
+        listed = c.get(f"{API}/jobs/{jid}/snapshots").json()
+    # the download is the job's result file, byte for byte, and holds what the job record says
+    assert (tmp_path / "r.h5").read_bytes() == (live_service.results_dir / j["result_path"]).read_bytes()
+    n = j["n_snapshots"]
+    assert n == 3 and [s["time"] for s in listed] == pytest.approx([0.0, 0.01, 0.02])  # t_end 0.02, every 0.01 s
+    with h5py.File(tmp_path / "r.h5", "r") as h:  # opens plainly: a closed, finished file
+        assert set(h) == {"provenance", "snapshots", "series", "attr_updates", "xdmf"}  # 1D: xdmf zeros, no fragments
+        a = h.attrs
+        assert (a["format"], a["job_id"], int(a["attempt"]), int(a["n_particles"]), int(a["dim"])) == \
+            ("sphlab-results", jid, 1, j["n_particles"], 1)
+        fields = json.loads(a["fields"])
+        assert {"position", "velocity", "density", "internal_energy", "mass"} <= set(fields)
+        assert set(h["snapshots"]) == set(fields) | {"time", "step"}
+        for name, trailing in fields.items():
+            assert h[f"snapshots/{name}"].shape == (n, j["n_particles"], *trailing), name
+        np.testing.assert_array_equal(h["snapshots/time"][:], [s["time"] for s in listed])
+        np.testing.assert_array_equal(h["snapshots/step"][:], [s["step"] for s in listed])
+        assert h["snapshots/step"][-1] == j["n_steps"]
+        assert json.loads(h["provenance/scenario_json"][()].decode()) == j["scenario"]
+        assert h["series/time"].shape[0] >= j["n_steps"] and h["series/time"][-1] == pytest.approx(0.02)
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(sod(dx=-1)))
     r = run("submit", str(bad))
