@@ -358,15 +358,16 @@ def test_large_snapshots_load_fast_and_refine(page, live_service, mini_3d_job):
     """
     rng = np.random.default_rng(1)
     jid = mini_3d_job["id"]
-    cache: dict[int, bytes] = {}
+    cache: dict[tuple[int, int, int], bytes] = {}
 
     def snapshot(n: int, n_total: int, stride: int) -> bytes:
-        if n not in cache:
+        # keyed by the header too: the 1e6 run's 1e5 subsample says n_total 1e6, stride 10 (not the 1e5 run's frame)
+        if (n, n_total, stride) not in cache:
             pos = rng.random((n, 3), dtype=np.float32)
             r = np.linalg.norm(pos - 0.5, axis=1).astype(np.float32)
-            cache[n] = encode_snapshot(n, 3, {"position": pos, "damage": np.clip(2 * r, 0, 1), "pressure": 1e9 * (pos[:, 0] - 0.5)},
-                                       n_total=n_total, stride=stride)
-        return cache[n]
+            cache[n, n_total, stride] = encode_snapshot(n, 3, {"position": pos, "damage": np.clip(2 * r, 0, 1),
+                                                               "pressure": 1e9 * (pos[:, 0] - 0.5)}, n_total=n_total, stride=stride)
+        return cache[n, n_total, stride]
 
     asked: list[str] = []
 
@@ -420,15 +421,34 @@ def test_large_snapshots_load_fast_and_refine(page, live_service, mini_3d_job):
     page.goto(f"#/job/{jid}?field=damage")
     page.page.wait_for_selector("#viewer[data-n='100000']", timeout=60_000)
     first = time.monotonic() - t0
+    t_first = page.page.evaluate("window.__sphlab.lastShow")  # the refinement needs seconds more: still the 1e5 show
     page.page.wait_for_selector("#viewer[data-n='1000000']", timeout=60_000)
     full = time.monotonic() - t0
+    t_full = page.page.evaluate("window.__sphlab.lastShow")
+    assert (t_first["n"], t_first["nTotal"], t_full["n"], t_full["nTotal"]) == (100_000, 1_000_000, 1_000_000, 1_000_000)
     assert any("max_particles=100000" in u for u in asked), asked
     assert any("max_particles" not in u for u in asked), asked
     img = pixels(page.shot("viewer_1e6", "#viewer"))
     assert non_background_fraction(scene(img)) > 0.05
+    # what the page itself spends, without the intercepted transfers (2 MB for the subsample, 20 MB for the full
+    # set: the body crosses the DevTools protocol as base64, ~0.4-0.6 s per 2 MB here), from the job view opening:
+    # to the first picture (job, list, viewer chunk and WebGL context, decode, build, render of 1e5) and to the
+    # full picture (also the 250 ms refine delay, then decode, build and render of 1e6); and the full show alone
+    first_page = t_first["sinceOpenMs"] - t_first["networkMs"]
+    full_page = t_full["sinceOpenMs"] - t_first["networkMs"] - t_full["networkMs"]
+    full_show_page = t_full["totalMs"] - t_full["networkMs"]
     with (page.artifacts / "timings.txt").open("a") as f:
-        f.write(f"  1e6 particles: first picture (1e5 subsample) {first:.2f} s after navigation, full set {full:.2f} s\n")
-    # quiet, 1.5 s and 6.5-7.3 s (docs/frontend.md); the bounds leave room for a loaded 2-core machine
+        f.write(f"  1e6 particles: first picture (1e5 subsample) {first:.2f} s after navigation, full set {full:.2f} s; "
+                f"without the intercepted transfers ({t_first['networkMs']:.0f} + {t_full['networkMs']:.0f} ms): "
+                f"first {first_page:.0f} ms, full {full_page:.0f} ms after the view opened, full show {full_show_page:.0f} ms "
+                f"(decode {t_full['decodeMs']:.0f}, build {t_full['buildMs']:.0f}, render {t_full['renderMs']:.0f})\n")
+    # bounds on those (regression bands, measured 2026-12-16 on this shared 2-core machine, 6 runs): at load
+    # average 4.8-5.3, first 606-860 ms, full 3174-3615 ms (full show 2.3-2.5 s, nearly all of it the software-WebGL
+    # render of 1e6 points); with two CPU burners added (2 runs), first 885-1333 ms, full 4692-6599 ms (show
+    # 3.6-5.0 s). The bounds are about twice the loaded values, for a loaded 2-core CI machine
+    assert first_page < 2500, (first_page, t_first)
+    assert full_page < 12_000, (full_page, t_first, t_full)
+    # quiet, 1.5 s and 6.5-7.3 s after navigation with the transfers (docs/frontend.md); a gross stall only
     assert first < 10, f"first (subsampled) picture after {first:.1f} s"
     assert full < 40, f"full 1e6 picture after {full:.1f} s"
 

@@ -58,27 +58,31 @@ describe('snapshot decoding', () => {
   });
 
   it('computes min/max when the header has none, ignoring NaN', () => {
-    // hand-built: the header's field entry has no min/max at all (encodeSnapshot would store them),
-    // and a second field has them as null
+    // hand-built (encodeSnapshot always stores min/max): 'damage' has no min/max keys at all, 'pressure' has
+    // them as null, 'density' has them (deliberately not the data's range: those are taken as they are)
     const header = JSON.stringify({
       n: 3, n_total: 3, dim: 1, time: 0, step: 0, stride: 1,
       fields: [
         { name: 'damage', shape: [3], dtype: 'float32', offset: 0, nbytes: 12 },
         { name: 'pressure', shape: [3], dtype: 'float32', offset: 12, nbytes: 12, min: null, max: null },
+        { name: 'density', shape: [3], dtype: 'float32', offset: 24, nbytes: 12, min: 1000, max: 3000 },
       ],
     });
-    expect(header).not.toContain('"min":0');
+    const parsed = JSON.parse(header).fields;
+    expect('min' in parsed[0] || 'max' in parsed[0]).toBe(false);
+    expect([parsed[1].min, parsed[1].max]).toEqual([null, null]);
     const hb = new TextEncoder().encode(header);
     const start = dataBlockStart(hb.length);
-    const buf = new ArrayBuffer(start + 24);
+    const buf = new ArrayBuffer(start + 36);
     const dv = new DataView(buf);
     dv.setUint32(0, hb.length, true);
     new Uint8Array(buf, 4).set(hb);
-    [NaN, 0.5, 0.2, -3, NaN, 8].forEach((v, i) => dv.setFloat32(start + 4 * i, v, true));
+    [NaN, 0.5, 0.2, -3, NaN, 8, 2000, 2500, 2700].forEach((v, i) => dv.setFloat32(start + 4 * i, v, true));
     const s = decodeSnapshot(buf);
-    expect(s.fields.damage.min).toBeCloseTo(0.2);
-    expect(s.fields.damage.max).toBeCloseTo(0.5);
+    // computed from the float32 values, NaN skipped (a Math.min over them would give NaN)
+    expect([s.fields.damage.min, s.fields.damage.max]).toEqual([Math.fround(0.2), 0.5]);
     expect([s.fields.pressure.min, s.fields.pressure.max]).toEqual([-3, 8]);
+    expect([s.fields.density.min, s.fields.density.max]).toEqual([1000, 3000]);
   });
 
   it('rejects truncated and inconsistent buffers', () => {
