@@ -16,7 +16,10 @@ def sod(dx: float = 0.01, t_end: float = 0.05, interval: float = 0.01, **extra) 
             {"name": "right", "material": "gas_right", "shape": {"kind": "box", "min": [0.5], "max": [1.5]},
              "pressure": 0.1, "dx": 8 * dx},
         ],
-        "resolution": {"dx": dx, "h_over_dx": 1.5},
+        # variable h, as examples/sod_shock_tube.json: with fixed h each body keeps h = 1.5 of its own spacing, the
+        # first right particle sees the 8x denser left gas through the pair-averaged h, and the number-density
+        # continuity drives its density to zero as the left gas expands (docs/physics.md section 3)
+        "resolution": {"dx": dx, "h_over_dx": 1.5, "variable_h": True},
         "time": {"t_end": t_end},
         "output": {"snapshot_interval": interval},
     }

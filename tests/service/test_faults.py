@@ -159,10 +159,10 @@ def test_download_of_a_running_job_is_a_complete_file(live_stack, tmp_path):
     """While the job runs, every download of result.h5 is a complete file of the snapshots committed so far:
     it opens with a plain h5py.File, every dataset agrees with snapshots/time, and it grows between downloads.
 
-    The run (2,812 particles, 14,104 steps, 51 snapshots) steps for 8.9 s on one core of this machine
+    The run (1,125 particles, 4,361 steps, 51 snapshots) steps for 8.1 s on one loaded core of this machine
     (`sphlab run`, 2026-12-16), so that a machine several times faster still gives three downloads while
     it runs."""
-    sc = sod(dx=0.0004, t_end=1.0, interval=0.02)
+    sc = sod(dx=0.001, t_end=1.0, interval=0.02)
     with live_stack.client(live_stack.admin_token) as c:
         job = submit(c, sc, name="download-while-running")
         live_stack.wait_status(job["id"], "running", timeout=120)
