@@ -8,6 +8,10 @@ from stability_helpers import all_finite, dt_ratio, hard, raw, run
 from sphcore.schema import Scenario
 
 G, H0 = 9.81, 0.1
+#: Martin & Moyce (1952), Phil. Trans. R. Soc. A 244, 312-324, fig. 3: surge front of a collapsing column with
+#: n^2 = 2 (height 2a, a = 2.25 in), Z = x/a against T = t sqrt(2 g / a), as digitised in PySPH's db_exp_data.py
+MARTIN_MOYCE_N2_2 = np.array([[0.832, 1.217], [1.219, 1.474], [1.997, 2.292], [2.547, 2.995], [3.345, 4.134],
+                              [4.034, 4.944], [4.418, 5.881]])
 
 
 def _fluid() -> Scenario:
@@ -56,6 +60,17 @@ def test_fully_damaged_column_slumps_like_the_fluid(tmp_path):
     np.testing.assert_allclose(fd[:, 1], ff[:, 1], rtol=0.15)
     # a dam break, not a block: the front has run out well past the half-width 0.05 m (Ritter 2 sqrt(gH) = 1.98 m/s)
     assert fd[-1, 0] > 0.05 + 0.5 * 2 * np.sqrt(G * H0) * 0.2 * 0.5
+    # against the experiment: by symmetry the free column of width 2a = 0.1 m and height 2a is Martin & Moyce's
+    # n^2 = 2 column against a wall. Water takes no tension, nor does the damaged material, so it is the one to
+    # compare. Front Z = x/a (the outermost particle plus dx/2) against T = t sqrt(2 g / a); measured 2026-12-16:
+    # -2 / -3 / -9 / -8 % at T = 0.99 / 1.98 / 2.97 / 3.96 (the fluid with its surface tension: -5 .. -18 %).
+    # The lag is the artificial viscosity at 10 particles across a: nu ~ alpha c h / 8 = 8e-3 m^2/s, Re ~ 10.
+    a = 0.05
+    T = rd_d.times()[1:] * np.sqrt(2 * G / a)
+    Z = (fd[1:, 0] + 0.5 * 0.005) / a
+    Z_mm = np.interp(T, MARTIN_MOYCE_N2_2[:, 0], MARTIN_MOYCE_N2_2[:, 1])
+    print("Martin & Moyce n^2 = 2: T", T.round(2).tolist(), "Z", Z.round(3).tolist(), "experiment", Z_mm.round(3).tolist())
+    assert np.all(np.abs(Z / Z_mm - 1.0) < 0.12), Z / Z_mm - 1.0
     # the intact solid (same material without fracture) stands: elastic, mu = 3e5 Pa >> rho g H = 981 Pa
     d = raw("damaged_column_2d")
     d["materials"]["rubble"]["fracture"] = {"kind": "none"}
