@@ -65,6 +65,8 @@ def _limits(src: h5py.File) -> dict[str, int]:
     fr = grp("fragments")
     if fr is not None and "snapshot" in fr:
         n = fr["snapshot"].shape[0]
+        if "snapshots/time" in out:  # a record is written after its snapshot: keep those of the snapshots kept
+            n = int(np.searchsorted(fr["snapshot"][:n], out["snapshots/time"], side="left"))
         rows = int(fr["offset"][n - 1] + fr["count"][n - 1]) if n else 0
         for k in fr:
             out[f"fragments/{k}"] = rows if k in ("masses", "velocities") else n
