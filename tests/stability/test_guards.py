@@ -188,3 +188,21 @@ def test_energy_error_guard(tmp_path):
     assert result.status == "failed" and d["quantity"] == "energy_error" and d["particles"] == [], d
     assert "exceeds" in d["message"]
     assert_readable_before(rd, d["time"])
+
+
+def test_limiting_particle_mirrors_the_generated_time_step_with_damage_growth():
+    """The diagnostic's time-step criteria (runner.time_step_criteria) are the compiled time_step's, damage growth
+    included: 80 steps into the 5 km/s basalt impact (t = 1.18 us) the damage criterion sets dt."""
+    from sphcore.runner import time_step_criteria
+
+    sim = setup(hard("hypervelocity_basalt"))
+    sim.compile()
+    sim.advance(80, 2e-6)
+    dt = sim.evaluate()
+    crit = time_step_criteria(sim)
+    assert crit.min() == pytest.approx(dt, rel=1e-12)
+    a = sim.arrays
+    k = runner._limiting_particle(sim)
+    assert a["ddmgdt"][k] > 0.0 and a["dmg"][k] < 1.0  # a growing-damage particle limits the step
+    courant = a["prm"][P["courant"]] * a["h"][k] / a["cs"][k]
+    assert dt < 0.5 * courant  # and well below its Courant step (measured 3.3e-9 s against 1.5e-8 s)

@@ -486,7 +486,14 @@ def _diagnostic(sim: Simulation, code: int, bad: int) -> dict:
 
 
 def _limiting_particle(sim: Simulation) -> int:
-    """Index of the particle with the smallest time-step criterion (mirrors the generated ``time_step``)."""
+    """Index of the particle with the smallest time-step criterion."""
+    return int(np.argmin(time_step_criteria(sim)))
+
+
+def time_step_criteria(sim: Simulation) -> np.ndarray:
+    """Each particle's time step from the current rates: the generated ``time_step`` per particle (Courant with
+    the AV signal, force, density change and, with fracture, damage growth; physics.md 1.6), without dt_max.
+    A NaN criterion (a non-finite state) is -inf, so that it is the smallest."""
     a = sim.arrays
     prm = a["prm"]
     c2 = a["cs"] ** 2
@@ -503,8 +510,10 @@ def _limiting_particle(sim: Simulation) -> int:
         dt = np.minimum(dt, np.where(acc > 0, prm[P["force_factor"]] * np.sqrt(a["h"] / acc), np.inf))
         rr = np.abs(a["drhodt"]) / a["rho"]
         dt = np.minimum(dt, np.where(rr > 0, prm[P["courant"]] / rr, np.inf))
-    dt = np.where(np.isnan(dt), -np.inf, dt)  # a NaN criterion (non-finite state) is the culprit
-    return int(np.argmin(dt))
+        if sim.plan.fracture:
+            growing = (a["ddmgdt"] > 0) & (a["dmg"] < 1.0)
+            dt = np.minimum(dt, np.where(growing, prm[P["damage_factor"]] * (a["dmg"] + 0.1) / a["ddmgdt"], np.inf))
+    return np.where(np.isnan(dt), -np.inf, dt)
 
 
 def _series_rows(hist: np.ndarray, wall_per_step: float) -> dict[str, np.ndarray]:
