@@ -226,18 +226,18 @@ export class ParticleViewer {
     this.boxActor.setPickable(false);
     this.renderer.addActor(this.boxActor);
 
-    this.hlMapper.setInputData(this.hlData);
-    this.hlMapper.setScalarVisibility(false);
-    this.hlActor.setMapper(this.hlMapper);
-    this.hlActor.getProperty().setColor(1, 0, 1);
-    this.hlActor.getProperty().setPointSize(8);
-    this.hlActor.setVisibility(false);
-    this.pickMapper.setInputData(this.pickData);
-    this.pickMapper.setScalarVisibility(false);
-    this.pickActor.setMapper(this.pickMapper);
-    this.pickActor.getProperty().setColor(1, 1, 1);
-    this.pickActor.getProperty().setPointSize(4);
-    this.pickActor.setVisibility(false);
+    // flat-coloured point markers, hidden until used: the diagnostic's particles and the picked one
+    const marker = (mapper: typeof this.hlMapper, data: typeof this.hlData, actor: typeof this.hlActor,
+      rgb: [number, number, number], size: number) => {
+      mapper.setInputData(data);
+      mapper.setScalarVisibility(false);
+      actor.setMapper(mapper);
+      actor.getProperty().setColor(...rgb);
+      actor.getProperty().setPointSize(size);
+      actor.setVisibility(false);
+    };
+    marker(this.hlMapper, this.hlData, this.hlActor, [1, 0, 1], 8);
+    marker(this.pickMapper, this.pickData, this.pickActor, [1, 1, 1], 4);
     this.renderWindow.setNumberOfLayers(2);
     this.hlRenderer.setLayer(1);
     this.hlRenderer.setInteractive(false);

@@ -126,7 +126,8 @@ FIELD_ARRAYS = {
     "active_flaws": "n_act",
     "smoothing_length_rate": "dhdt",
 }
-# the fields a restart reads back (the rest follow from them or are constant)
+# the fields a restart reads back (the rest follow from them or are constant); each is written when the plan
+# has its array
 RESTART_FIELDS = ("position", "velocity", "density", "internal_energy", "smoothing_length", "deviatoric_stress",
                   "plastic_strain", "damage_root", "active_flaws", "smoothing_length_rate")
 
@@ -444,18 +445,11 @@ def _snapshot_fields(sim: Simulation) -> dict[str, tuple]:
     wanted = sim.sc.output.fields or list(sim.plan.fields())
     shapes = {"position": (D,), "velocity": (D,), "deviatoric_stress": (D, D)}
     out = {f: shapes.get(f, ()) for f in sim.plan.fields() if f in wanted}
-    # restart needs the full state, whatever the user asked to see
-    for f in ("position", "velocity", "density", "internal_energy", "smoothing_length"):
-        out.setdefault(f, shapes.get(f, ()))
-    if sim.plan.strength:
-        out.setdefault("deviatoric_stress", (D, D))
-    if sim.plan.plasticity:
-        out.setdefault("plastic_strain", ())
-    if sim.plan.fracture:
-        out["damage_root"] = ()
-        out["active_flaws"] = ()
-    if sim.plan.variable_h:  # the grad-h term's lagged neighbour rates: a resumed run continues bit for bit
-        out["smoothing_length_rate"] = ()
+    # restart needs the full state the plan evolves, whatever the user asked to see (the lagged dh/dt of
+    # variable h included: a resumed run continues bit for bit)
+    for f in RESTART_FIELDS:
+        if FIELD_ARRAYS[f] in sim.arrays:
+            out.setdefault(f, shapes.get(f, ()))
     return out
 
 

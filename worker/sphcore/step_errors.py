@@ -133,31 +133,25 @@ def _probe_phases(sim) -> tuple[str | None, int]:
 
     if _raises(build_grid) is not None:
         return "neighbour_grid", -1
-    whole_passes = [("first_pass", lambda: mod.first_pass(*state, *mats, prm, *grid))] if hasattr(mod, "first_pass") else []
-    per_particle = [("particle_update", lambda lo, hi: mod.particle_update(t, *rows(lo, hi), *mats, prm))]
-    whole_passes_after = []
+    # in the order of the step: (phase, call, whether it runs per particle rows or over the whole state)
+    phases = []
+    if hasattr(mod, "first_pass"):
+        phases.append(("first_pass", lambda: mod.first_pass(*state, *mats, prm, *grid), False))
+    phases.append(("particle_update", lambda lo, hi: mod.particle_update(t, *rows(lo, hi), *mats, prm), True))
     if hasattr(mod, "correction_pass"):
-        whole_passes_after.append(("correction_pass", lambda: mod.correction_pass(*state, *mats, prm, *grid)))
-    whole_passes_after.append(("pair_pass", lambda: mod.pair_pass(t, *state, *mats, prm, *grid)))
-    later = []
+        phases.append(("correction_pass", lambda: mod.correction_pass(*state, *mats, prm, *grid), False))
+    phases.append(("pair_pass", lambda: mod.pair_pass(t, *state, *mats, prm, *grid), False))
     if hasattr(mod, "stress_rate"):
-        later.append(("stress_rate", lambda lo, hi: mod.stress_rate(*rows(lo, hi), *mats)))
-    later.append(("time_step", lambda lo, hi: mod.time_step(*rows(lo, hi), *mats, prm)))
-    later.append(("correct", lambda lo, hi: mod.correct(t, False, *rows(lo, hi), *mats, prm, *walls)))
-    for name, call in whole_passes:
-        if _raises(call) is not None:
+        phases.append(("stress_rate", lambda lo, hi: mod.stress_rate(*rows(lo, hi), *mats), True))
+    phases.append(("time_step", lambda lo, hi: mod.time_step(*rows(lo, hi), *mats, prm), True))
+    phases.append(("correct", lambda lo, hi: mod.correct(t, False, *rows(lo, hi), *mats, prm, *walls), True))
+    for name, call, per_particle in phases:
+        if per_particle:
+            i = _first_raising_particle(sim, call)
+            if i >= 0:
+                return name, i
+        elif _raises(call) is not None:
             return name, -1
-    for name, call in per_particle:
-        i = _first_raising_particle(sim, call)
-        if i >= 0:
-            return name, i
-    for name, call in whole_passes_after:
-        if _raises(call) is not None:
-            return name, -1
-    for name, call in later:
-        i = _first_raising_particle(sim, call)
-        if i >= 0:
-            return name, i
     return None, -1
 
 
