@@ -116,7 +116,7 @@ def measure(scene: str, dim: int, n: float, steps: int, phases: bool = True) -> 
 
     import numpy as np
 
-    import sphcore.fracture.flaws as flaws_mod
+    import sphcore.physics.fracture.flaws as flaws_mod
     import sphcore.runner as runner
     from sphcore.schema import Scenario
 
@@ -251,7 +251,7 @@ def _phases(sim, sc, reps: int) -> dict:
         out["snapshot"] = _phase_time("snapshot", snap, 2)
         out["snapshot_bytes"] = (tmp / "bench.h5").stat().st_size / 3  # three snapshots written
         if sim.plan.fracture:
-            from sphcore.fracture.fragments import find_fragments
+            from sphcore.physics.fracture.fragments import find_fragments
 
             def frag():
                 find_fragments(sim.field("position"), sim.field("mass"), sim.field("velocity"), sim.field("damage"),

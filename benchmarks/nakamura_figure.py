@@ -6,7 +6,7 @@ Reads one result file written by ``benchmarks/nakamura_sensitivity.py`` (the bas
 snapshot nearest ``--time`` (60 us), the particles of the slice |y| < dx (y = 0 is the plane that holds the
 target's centre, the impact point and the impact velocity; the lattice's two middle layers sit at
 y = +-dx/2): left, the damage D of the basalt; right, the
-fragments (friends-of-friends over D < 1 with the run's linking length, ``sphcore.fracture.fragments``), the ten
+fragments (friends-of-friends over D < 1 with the run's linking length, ``sphcore.physics.fracture.fragments``), the ten
 largest in their own colours and the rest grey; fully damaged particles (D = 1) as small dots. Positions are at
 that time, in mm; the projectile's particles (nylon) are left out. Matplotlib comes with the venv
 (requirements-dev.lock).
@@ -36,7 +36,7 @@ def main() -> None:
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
 
-    from sphcore.fracture.fragments import find_fragments
+    from sphcore.physics.fracture.fragments import find_fragments
     from sphcore.io import ResultReader
 
     with ResultReader(args.run) as rd:

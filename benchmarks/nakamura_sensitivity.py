@@ -18,7 +18,7 @@ about 4 min a run on one thread; the projectile at 0.4 of it, as in ``benchmarks
 and then, on the baseline's stored snapshots (no rerun), the post-hoc rows: the friends-of-friends linking
 length x0.5 / x1 / x2 (in units of the median h of the snapshot, as the runner does), the damage threshold of an
 "intact" particle (D < 1, D < 0.9, D < 0.5) and the evaluation time (40, 50, 60 us). Those refind the fragments
-with ``sphcore.fracture.fragments.find_fragments`` on the stored positions, velocities, masses and damage (for a
+with ``sphcore.physics.fracture.fragments.find_fragments`` on the stored positions, velocities, masses and damage (for a
 threshold D* the particles with D >= D* are passed as D = 1).
 
 Every row holds the largest fragment's share of the target mass and its speed (target's initial rest frame), the
@@ -190,7 +190,7 @@ class Refound:
         return self.rd.times()
 
     def fragments(self, k: int) -> dict:
-        from sphcore.fracture.fragments import find_fragments
+        from sphcore.physics.fracture.fragments import find_fragments
 
         s = self.rd.snapshot(k, ["position", "velocity", "mass", "damage", "smoothing_length"])
         t0 = time.perf_counter()

@@ -1,12 +1,12 @@
-"""Damage kernels (sphcore.fracture.damage): principal stress, activation, growth, cap, pressure."""
+"""Damage kernels (sphcore.physics.fracture.damage): principal stress, activation, growth, cap, pressure."""
 
 import typing
 
 import numpy as np
 import pytest
 
-from sphcore.fracture import damage as dm
-from sphcore.schema.scenario import GradyKipp
+from sphcore.physics.fracture import damage as dm
+from sphcore.physics.fracture.grady_kipp import GradyKipp
 
 K, MU, RHO = 26.7e9, 22.7e9, 2700.0
 

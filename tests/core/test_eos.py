@@ -1,4 +1,4 @@
-"""Equations of state (sphcore.eos): closed forms, sound speeds, and the Tillotson branches.
+"""Equations of state (sphcore.physics.eos), compiled as the loop compiles them: closed forms, sound speeds, and the Tillotson branches.
 
 Sound speeds are checked against c^2 = dp/drho at constant entropy (de = p/rho^2 drho), taken here by
 an independent Richardson-extrapolated central difference of the EOS's own pressure.
@@ -9,11 +9,16 @@ import math
 import numpy as np
 import pytest
 
-from sphcore.eos import EOS_KIND_ID, PARAMS, eos_row, ideal_gas, linear, murnaghan, stiffened_gas, tillotson
+from sphcore.jit import compiled
+from sphcore.physics.eos import EOS_KIND_ID, EOS_MODELS
+from sphcore.physics.eos import parameter_row as eos_row
 from sphcore.schema.materials import LIBRARY
 from sphcore.schema.scenario import Material
 
-FUNCS = {"ideal_gas": ideal_gas, "linear": linear, "murnaghan": murnaghan, "stiffened_gas": stiffened_gas, "tillotson": tillotson}
+FUNCS = {kind: compiled(m).pressure_sound for kind, m in EOS_MODELS.items()}
+PARAMS = {kind: m.PARAMS for kind, m in EOS_MODELS.items()}
+ideal_gas, linear, murnaghan = FUNCS["ideal_gas"], FUNCS["linear"], FUNCS["murnaghan"]
+stiffened_gas, tillotson = FUNCS["stiffened_gas"], FUNCS["tillotson"]
 
 
 def row(material: dict) -> np.ndarray:

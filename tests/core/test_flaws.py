@@ -1,10 +1,10 @@
-"""Weibull flaw table (sphcore.fracture.flaws): thresholds, dealing, layout, cap, reproducibility."""
+"""Weibull flaw table (sphcore.physics.fracture.flaws): thresholds, dealing, layout, cap, reproducibility."""
 
 import numpy as np
 import pytest
 
-from sphcore.fracture.damage import youngs_modulus
-from sphcore.fracture.flaws import make_flaw_table, weibull_threshold
+from sphcore.physics.fracture.damage import youngs_modulus
+from sphcore.physics.fracture.flaws import make_flaw_table, weibull_threshold
 
 K_BASALT, M_BASALT = 5e34, 8.5
 
@@ -111,7 +111,7 @@ def test_nakamura_target_thresholds():
 def test_streaming_dealer_gives_the_one_piece_table(monkeypatch, cap):
     """Blocks of a few hundred flaws (replayed from the saved generator state) give the table of
     deal_flaws bit for bit: the same thresholds, counts, width and dropped count."""
-    import sphcore.fracture.flaws as flaws
+    import sphcore.physics.fracture.flaws as flaws
 
     monkeypatch.setattr(flaws, "BLOCK", 333)
     bodies = [(np.arange(0, 1500), 1.0e-4, K_BASALT, M_BASALT), (np.arange(2000, 2003), 1.0, 1.0, 1.0),

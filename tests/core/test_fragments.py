@@ -1,9 +1,9 @@
-"""Friends-of-friends fragments (sphcore.fracture.fragments)."""
+"""Friends-of-friends fragments (sphcore.physics.fracture.fragments)."""
 
 import numpy as np
 import pytest
 
-from sphcore.fracture.fragments import find_fragments, find_fragments_brute_force
+from sphcore.physics.fracture.fragments import find_fragments, find_fragments_brute_force
 
 
 def lattice(shape, spacing=1.0):

@@ -52,7 +52,7 @@ def test_fluid_run_never_compiles_strength_or_fracture(tmp_path):
         from sphcore.runner import run_scenario
         from sphcore.schema import Scenario
         from sphcore import tensors
-        from sphcore.fracture import damage
+        from sphcore.physics.fracture import damage
         sc = Scenario.model_validate(json.loads(Path({str(EXAMPLES / 'sod_shock_tube.json')!r}).read_text()))
         r = run_scenario(sc, {str(tmp_path / 'sod.h5')!r})
         print(json.dumps({{"status": r.status,

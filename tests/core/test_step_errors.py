@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 import sphcore.runner as runner
 from sphcore.cli import app
-from sphcore.fracture import damage
+from sphcore.physics.fracture import damage
 from sphcore.io import ResultReader
 from sphcore.runner import RunControl, run_scenario
 from sphcore.schema import Scenario

@@ -6,13 +6,14 @@ import numpy as np
 from stability_helpers import check, hard, run
 
 from sphcore.analytic import hugoniot_pressure
-from sphcore.eos import eos_row, tillotson
+from sphcore.physics.eos import parameter_row as eos_row
+from sphcore.physics.eos import tillotson
 
 
 def basalt_hugoniot_pressure(material, up: float) -> float:
     """Planar Hugoniot pressure of the Tillotson material at particle velocity up."""
     par = eos_row(material.eos)
-    return hugoniot_pressure(lambda rho, e: tillotson(rho, e, par)[0], material.density, up)[0]
+    return hugoniot_pressure(lambda rho, e: tillotson.pressure_sound(rho, e, par)[0], material.density, up)[0]
 
 
 def test_hypervelocity_basalt_impact_stays_stable(tmp_path):

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from sphcore.analytic import hugoniot_pressure, impedance_match
-from sphcore.eos import eos_row, tillotson
+from sphcore.physics.eos import parameter_row as eos_row
+from sphcore.physics.eos import tillotson
 from sphcore.io import ResultReader
 from sphcore.runner import run_scenario
 from sphcore.schema import Scenario
@@ -19,7 +20,7 @@ DX = 2e-4
 def eos_of(sc: Scenario, name: str):
     mat = sc.materials[name]
     par = eos_row(mat.eos)
-    return (lambda rho, e: tillotson(rho, e, par)[0]), mat.density
+    return (lambda rho, e: tillotson.pressure_sound(rho, e, par)[0]), mat.density
 
 
 def plate_impact(flyer: str, target: str, v: float, t_end: float) -> Scenario:

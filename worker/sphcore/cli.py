@@ -339,7 +339,7 @@ def fragments(
     """Fragments of one snapshot (recomputed from the file): count, largest fraction, N(>m)."""
     import numpy as np
 
-    from .fracture.fragments import find_fragments
+    from .physics.fracture.fragments import find_fragments
     from .io import ResultReader
 
     open_result(result)

@@ -24,7 +24,7 @@ from . import __version__
 from . import fields as registry
 from .codegen import (H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, periodic_bounds, argument_names, has_boundaries, history_columns,
                       load_plan_module, plan_lock)
-from .eos import EOS_KIND_ID, N_EOS_PARAMS, eos_row
+from .physics.eos import EOS_KIND_ID, N_PARAMS as N_EOS_PARAMS, parameter_row as eos_row
 from .kernels import KERNELS
 from .particles import build_particles
 from .physics.strength import N_PARAMS as N_STRENGTH_PARAMS, STRENGTH_KIND_ID, parameter_row
@@ -288,7 +288,7 @@ def _permute_rows(a, seq, first):
 
 
 def _materials(sc: Scenario, names: list[str]) -> dict[str, np.ndarray]:
-    from .fracture.damage import GROWTH_LAW
+    from .physics.fracture.damage import GROWTH_LAW
 
     k = len(names)
     out = {
@@ -366,7 +366,7 @@ def setup(sc: Scenario, plan: Plan | None = None) -> Simulation:
         elif f.init in ("zeros", "ones"):
             a[f.array] = (np.zeros if f.init == "zeros" else np.ones)((n, *f.dims(D)), dtype=f.dtype)
     if plan.fracture:
-        from .fracture.flaws import make_flaw_table
+        from .physics.fracture.flaws import make_flaw_table
 
         bodies = []
         for bi, b in enumerate(sc.bodies):
@@ -652,7 +652,7 @@ def run_scenario(
         arrays = {f: sim.field(f) for f in fields}
         writer.write_snapshot(sim.step, sim.t, arrays)
         if sim.plan.fracture and sc.output.fragments:
-            from .fracture.fragments import find_fragments
+            from .physics.fracture.fragments import find_fragments
 
             fr = find_fragments(
                 arrays["position"], arrays["mass"] if "mass" in arrays else sim.field("mass"),

@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from .codegen import MATERIAL_ARRAYS, P, periodic_bounds
-from .eos import EOS_KIND_ID
+from .physics.eos import EOS_KIND_ID
 from .fields import state_arrays
 from .kernels import KERNELS
 

@@ -17,76 +17,18 @@ from pydantic import BaseModel, Field, TypeAdapter, ValidationError, model_valid
 from pydantic_core import InitErrorDetails
 
 from ..fields import SELECTABLE as SELECTABLE_FIELDS
+from ..physics.artificial_stress import ARTIFICIAL_STRESS_MODELS
+from ..physics.eos import EOS_MODELS
+from ..physics.fracture import FRACTURE_MODELS
 from ..physics.strength import STRENGTH_MODELS
+from ..physics.viscosity import VISCOSITY_MODELS
+from ..physics.xsph import XSPH_MODELS
 from .materials import LIBRARY, preset
 from ..physics.params import Coord, Density, Length, Modulus, SpecificEnergy, Speed, Strict, Stress, Vector, Velocity
 
 # ---------------------------------------------------------------------------------------------
-# EOS slot
-class IdealGas(Strict):
-    """p = (gamma - 1) rho e."""
-
-    kind: Literal["ideal_gas"] = "ideal_gas"
-    gamma: float = Field(1.4, gt=1.0, le=5.0, description="adiabatic index [-]")
-
-
-class LinearEOS(Strict):
-    """p = K (rho/rho0 - 1): the linear (Murnaghan n = 1) solid/liquid EOS."""
-
-    kind: Literal["linear"] = "linear"
-    rho0: Density | None = Field(None, description="reference density [kg/m^3]; default: material density")
-    bulk_modulus: Modulus = Field(description="bulk modulus K [Pa]")
-
-
-class MurnaghanEOS(Strict):
-    """p = (K/n) ((rho/rho0)^n - 1)."""
-
-    kind: Literal["murnaghan"] = "murnaghan"
-    rho0: Density | None = Field(None, description="reference density [kg/m^3]; default: material density")
-    bulk_modulus: Modulus = Field(description="bulk modulus K [Pa]")
-    n: float = Field(4.0, gt=0.0, le=20.0, description="pressure derivative of K [-]")
-
-
-class StiffenedGasEOS(Strict):
-    """p = (gamma - 1) rho e - gamma p_inf (Harlow & Amsden 1971)."""
-
-    kind: Literal["stiffened_gas"] = "stiffened_gas"
-    gamma: float = Field(gt=1.0, le=20.0, description="adiabatic index [-]")
-    p_inf: float = Field(ge=0.0, le=1e12, description="stiffening pressure [Pa]")
-
-
-class TillotsonEOS(Strict):
-    """Tillotson (1962) with compressed, expanded and mixed branches (Melosh 1989 form)."""
-
-    kind: Literal["tillotson"] = "tillotson"
-    rho0: Density | None = Field(None, description="reference density [kg/m^3]; default: material density")
-    A: Modulus = Field(description="Tillotson A (bulk modulus) [Pa]")
-    B: Modulus = Field(description="Tillotson B [Pa]")
-    E0: float = Field(gt=0.0, le=1e12, description="Tillotson E0 [J/kg]")
-    E_iv: float = Field(gt=0.0, le=1e12, description="energy of incipient vaporisation [J/kg]")
-    E_cv: float = Field(gt=0.0, le=1e12, description="energy of complete vaporisation [J/kg]")
-    a: float = Field(gt=0.0, le=10.0, description="Tillotson a [-]")
-    b: float = Field(gt=0.0, le=10.0, description="Tillotson b [-]")
-    alpha: float = Field(gt=0.0, le=100.0, description="Tillotson alpha [-]")
-    beta: float = Field(gt=0.0, le=100.0, description="Tillotson beta [-]")
-    expanded_cold_B: Literal["keep", "zero"] = Field(
-        "keep",
-        description="cold expanded branch (eta<1, E<E_iv): keep B mu^2 (miluphcuda) or set B = 0 (Saito et al. 2008, Spheral)",
-    )
-    rho_limit: float = Field(
-        0.9, ge=0.0, lt=1.0, description="p = 0 below eta = rho/rho0 < rho_limit when E < E_cv [-]"
-    )
-
-    @model_validator(mode="after")
-    def _energies_ordered(self) -> "TillotsonEOS":
-        if not self.E_iv < self.E_cv:
-            raise ValueError("E_iv must be smaller than E_cv")
-        return self
-
-
-EOS = Annotated[
-    Union[IdealGas, LinearEOS, MurnaghanEOS, StiffenedGasEOS, TillotsonEOS], Field(discriminator="kind")
-]
+# EOS slot: one model per module of sphcore.physics.eos, the union built from its registry
+EOS = Annotated[Union[tuple(m.Params for m in EOS_MODELS.values())], Field(discriminator="kind")]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -95,26 +37,8 @@ Strength = Annotated[Union[tuple(m.Params for m in STRENGTH_MODELS.values())], F
 
 
 # ---------------------------------------------------------------------------------------------
-# fracture slot
-class NoFracture(Strict):
-    kind: Literal["none"] = "none"
-
-
-class GradyKipp(Strict):
-    """Grady & Kipp (1980) scalar damage with Weibull flaws, as in Benz & Asphaug (1995)."""
-
-    kind: Literal["grady_kipp"] = "grady_kipp"
-    weibull_k: float = Field(gt=0.0, le=1e80, description="Weibull k [m^-dim] (per volume in 3D, area in 2D, length in 1D)")
-    weibull_m: float = Field(gt=0.0, le=100.0, description="Weibull m [-]")
-    growth_law: Literal["benz_asphaug", "fraction", "cube_root"] = Field(
-        "benz_asphaug",
-        description="d(D^(1/dim))/dt = n_act c_g/R_s (benz_asphaug, miluphcuda), (n_act/n_tot) c_g/R_s (fraction, Spheral), n_act^(1/3) c_g/R_s (cube_root, OpenSPH)",
-    )
-    crack_speed_factor: float = Field(0.4, gt=0.0, le=1.0, description="c_g / c_L [-]")
-    damage_acts_on_shear: bool = Field(True, description="sigma_D = -P_hat I + (1-D) S; false keeps S undamaged")
-
-
-Fracture = Annotated[Union[NoFracture, GradyKipp], Field(discriminator="kind")]
+# fracture slot: one model per module of sphcore.physics.fracture
+Fracture = Annotated[Union[tuple(m.Params for m in FRACTURE_MODELS.values())], Field(discriminator="kind")]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -138,7 +62,7 @@ class Material(Strict):
     density: Density = Field(description="reference (initial) density rho0 [kg/m^3]")
     eos: EOS
     strength: Strength = Field(default_factory=STRENGTH_MODELS["none"].Params)
-    fracture: Fracture = Field(default_factory=NoFracture)
+    fracture: Fracture = Field(default_factory=FRACTURE_MODELS["none"].Params)
 
     @model_validator(mode="before")
     @classmethod
@@ -292,50 +216,10 @@ class Body(Strict):
 
 # ---------------------------------------------------------------------------------------------
 # physics options
-class NoAV(Strict):
-    kind: Literal["none"] = "none"
-
-
-class MonaghanAV(Strict):
-    """Monaghan (1992): Pi_ij = (-alpha c mu_ij + beta mu_ij^2)/rho_ij for approaching pairs."""
-
-    kind: Literal["monaghan"] = "monaghan"
-    alpha: float = Field(1.0, ge=0.0, le=10.0, description="linear coefficient [-]")
-    beta: float = Field(2.0, ge=0.0, le=20.0, description="quadratic coefficient [-]")
-    eta2: float = Field(0.01, gt=0.0, le=1.0, description="softening eta^2 in units of h^2 [-]")
-    balsara: bool = Field(False, description="Balsara (1995) shear switch")
-
-
-class NoArtificialStress(Strict):
-    kind: Literal["none"] = "none"
-
-
-class MonaghanGrayStress(Strict):
-    """Artificial stress against the tensile instability (Monaghan 2000; Gray et al. 2001)."""
-
-    kind: Literal["monaghan_gray"] = "monaghan_gray"
-    epsilon: float = Field(0.3, gt=0.0, le=1.0, description="epsilon [-]")
-    n: int = Field(4, ge=1, le=8, description="exponent of f_ij = W(r)/W(dx) [-]")
-    pairs: Literal["all", "closer"] = Field(
-        "all",
-        description="all: the term f^n (R_i + R_j) on every pair (Monaghan 2000). closer: (f^n - 1)(R_i + R_j) on "
-        "the pairs closer than the initial spacing only (f > 1), nothing elsewhere (sphlab's variant): it still "
-        "pushes clumping pairs apart, but on the undeformed lattice it is zero, so it does not soften smooth "
-        "tension. The literature form weakens the Gray plate's tensile side by about 12 % and lengthens its "
-        "period by about 3.5 %. closer is for small-strain vibration only: stretched 20 %, the pairs start beyond "
-        "the spacing and clump before it acts (docs/physics.md section 7)",
-    )
-
-
-class NoXSPH(Strict):
-    kind: Literal["none"] = "none"
-
-
-class XSPH(Strict):
-    """dx/dt = v + eps sum_j m_j/rho_ij (v_j - v_i) W_ij (Monaghan 1989)."""
-
-    kind: Literal["xsph"] = "xsph"
-    epsilon: float = Field(0.5, gt=0.0, le=1.0, description="epsilon [-]")
+# the slots of sphcore.physics: each union built from its registry
+Viscosity = Annotated[Union[tuple(m.Params for m in VISCOSITY_MODELS.values())], Field(discriminator="kind")]
+ArtificialStress = Annotated[Union[tuple(m.Params for m in ARTIFICIAL_STRESS_MODELS.values())], Field(discriminator="kind")]
+XSPHModel = Annotated[Union[tuple(m.Params for m in XSPH_MODELS.values())], Field(discriminator="kind")]
 
 
 class NoGravity(Strict):
@@ -350,13 +234,9 @@ class UniformGravity(Strict):
 class Physics(Strict):
     """Physics switches that are not material properties."""
 
-    artificial_viscosity: Annotated[Union[NoAV, MonaghanAV], Field(discriminator="kind")] = Field(
-        default_factory=MonaghanAV
-    )
-    artificial_stress: Annotated[Union[NoArtificialStress, MonaghanGrayStress], Field(discriminator="kind")] = Field(
-        default_factory=NoArtificialStress
-    )
-    xsph: Annotated[Union[NoXSPH, XSPH], Field(discriminator="kind")] = Field(default_factory=NoXSPH)
+    artificial_viscosity: Viscosity = Field(default_factory=VISCOSITY_MODELS["monaghan"].Params)
+    artificial_stress: ArtificialStress = Field(default_factory=ARTIFICIAL_STRESS_MODELS["none"].Params)
+    xsph: XSPHModel = Field(default_factory=XSPH_MODELS["none"].Params)
     gravity: Annotated[Union[NoGravity, UniformGravity], Field(discriminator="kind")] = Field(default_factory=NoGravity)
     density: Literal["continuity", "summation"] = Field(
         "continuity", description="continuity (rate form) or kernel summation (fluids only)"

@@ -23,7 +23,7 @@ HYPOELASTIC = True
 NEEDS = ("pressure", "damage")
 
 
-class Params(Strict):
+class Collins(Strict):
     """Collins et al. (2004): Lundborg intact strength blended by damage into a Drucker-Prager friction law."""
 
     kind: Literal["collins"] = "collins"
@@ -35,13 +35,16 @@ class Params(Strict):
     damaged_friction: float = Field(gt=0.0, le=10.0, description="mu_d, damaged coefficient of friction [-]")
 
     @model_validator(mode="after")
-    def _limits_ordered(self) -> "Params":
+    def _limits_ordered(self) -> "Collins":
         if self.von_mises_limit <= self.cohesion:
             raise ValueError("von_mises_limit must be above cohesion")
         return self
 
 
-def parameters(p: Params) -> list[float]:
+Params = Collins
+
+
+def parameters(p: Collins) -> list[float]:
     return [p.cohesion, p.internal_friction, p.von_mises_limit, p.damaged_cohesion, p.damaged_friction]
 
 

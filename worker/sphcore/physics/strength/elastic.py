@@ -14,12 +14,15 @@ NEEDS: tuple[str, ...] = ()
 yield_factor = None
 
 
-class Params(Strict):
+class Elastic(Strict):
     """Hooke's law with the Jaumann rate: dS/dt = 2 mu dev(eps_dot) + W S - S W (Libersky et al. 1993)."""
 
     kind: Literal["elastic"] = "elastic"
     shear_modulus: Modulus = Field(description="shear modulus mu [Pa]")
 
 
-def parameters(p: Params) -> list[float]:
+Params = Elastic
+
+
+def parameters(p: Elastic) -> list[float]:
     return []

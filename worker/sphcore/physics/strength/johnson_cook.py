@@ -21,7 +21,7 @@ HYPOELASTIC = True
 NEEDS = ("internal_energy", "plastic_strain", "strain_rate")
 
 
-class Params(Strict):
+class JohnsonCook(Strict):
     """Johnson-Cook (1983) flow stress; defaults: OFHC copper."""
 
     kind: Literal["johnson_cook"] = "johnson_cook"
@@ -37,13 +37,16 @@ class Params(Strict):
     specific_heat: float = Field(383.0, gt=0.0, le=1e6, description="c_v [J/(kg K)]")
 
     @model_validator(mode="after")
-    def _melt_above_room(self) -> "Params":
+    def _melt_above_room(self) -> "JohnsonCook":
         if self.melt_temperature <= self.room_temperature:
             raise ValueError("melt_temperature must be above room_temperature")
         return self
 
 
-def parameters(p: Params) -> list[float]:
+Params = JohnsonCook
+
+
+def parameters(p: JohnsonCook) -> list[float]:
     heat_to_melt = p.specific_heat * (p.melt_temperature - p.room_temperature)
     return [p.A, p.B, p.n, p.C, p.m, p.reference_strain_rate, heat_to_melt]
 

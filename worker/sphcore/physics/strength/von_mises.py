@@ -14,7 +14,7 @@ HYPOELASTIC = True
 NEEDS: tuple[str, ...] = ()
 
 
-class Params(Strict):
+class VonMises(Strict):
     """Elastic-perfectly plastic with the von Mises yield surface sqrt(3 J2) = Y0."""
 
     kind: Literal["von_mises"] = "von_mises"
@@ -26,7 +26,10 @@ class Params(Strict):
     )
 
 
-def parameters(p: Params) -> list[float]:
+Params = VonMises
+
+
+def parameters(p: VonMises) -> list[float]:
     return [p.yield_stress, 0.0 if p.yield_form == "radial_return" else 1.0]
 
 

@@ -1,1 +1,0 @@
-"""Brittle fracture after Benz & Asphaug (1995): Weibull flaws, scalar damage, fragments."""

@@ -1,0 +1,62 @@
+"""Momentum and energy of a pair (docs/physics.md §3): Hu & Adams' (2006) force with the particles' own tau,
+
+    m_i dv_i/dt = sum_j (tau_i + tau_j + X_ij) . grad_i W_ij,   tau = V^2 sigma = m^2 sigma / rho^2,
+    m_i de_i/dt = -sum_j (tau_i + X_ij / 2) : (v_ij (x) grad_i W_ij),
+
+X_ij = m_i m_j (f_ij^n (R_i + R_j) - Pi_ij I) the pair's artificial stress and viscosity. The energy form is
+conservative, and a particle's work term vanishes with its own stress, so e cannot be driven negative by a
+neighbour. With corrected kernel gradients T = tau M^-1 replaces tau (Bonet & Lok 1999). A fluid has
+tau = -p V^2 I, a scalar.
+"""
+
+from __future__ import annotations
+
+MOMENTUM = "# momentum: m_i dv_i/dt = sum_j (tau_i + tau_j + X_ij) . grad_i W_ij (Hu & Adams 2006; docs/physics.md §3)"
+ENERGY = "# energy: m_i de_i/dt = -sum_j (tau_i + X_ij / 2) : (v_ij (x) grad_i W_ij) (docs/physics.md §3)"
+FLUID = ("# momentum and energy of a fluid pair, tau = -p V^2 I: m_i dv_i/dt = sum_j (tau_i + tau_j - m_i m_j Pi_ij) grad_i W_ij"
+         " (docs/physics.md §3)")
+
+
+def pair_stress(ctx) -> list[str]:
+    """X_ij = m_i m_j (f_ij^n (R_i + R_j) - Pi_ij I): the artificial-stress slot's share and the viscosity's."""
+    C = ctx.C
+    body = ["# X_ij = m_i m_j (f_ij^n (R_i + R_j) - Pi_ij I): artificial stress (Monaghan 2000) and viscosity (docs/physics.md §3, §7)"]
+    body += ctx.artificial_stress.pair(ctx) + ["mpi = mij * piij"]
+    for a in C:
+        for b in C:
+            share = ctx.artificial_stress.pair_stress(ctx, a, b)
+            if share is not None:
+                body += [f"X{a}{b} = X{b}{a}" if a > b else f"X{a}{b} = {share}" + (" - mpi" if a == b else "")]
+            else:
+                body += [f"X{a}{b} = " + ("-mpi" if a == b else "0.0")]
+    return body
+
+
+def pair(ctx, tname: str) -> list[str]:
+    """The pair's force and work on i, and with each pair visited once on j (-F_ij, its own tau_j)."""
+    C = ctx.C
+    if not ctx.plan.strength:
+        if not ctx.symmetric:
+            return [FLUID, "Tij = ti - p[j] * vj_ * vj_ - mij * piij"] + [f"acc{a} += Tij * gw{a}" for a in C] + \
+                ["de -= (ti - 0.5 * mij * piij) * vgw"]
+        body = [FLUID, "tj = -p[j] * vj_ * vj_", "Tij = ti + tj - mij * piij", "pv = 0.5 * mij * piij * vgw"]
+        for a in C:
+            body += [f"acc{a} += Tij * gw{a}", f"dvdt[j, {a}] -= Tij * gw{a}"]
+        return body + ["de -= ti * vgw - pv", "dedt[j] -= tj * vgw - pv"]
+    body = pair_stress(ctx)
+    if not ctx.symmetric:
+        body += [MOMENTUM]
+        for a in C:
+            body += [f"acc{a} += " + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C)]
+        body += [ENERGY]
+        return body + ["de -= " + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C)]
+    body += [f"tj{a}{b} = tj{b}{a}" if a > b else f"tj{a}{b} = {tname}[j, {a}, {b}]" for a in C for b in C]
+    body += [MOMENTUM + "; -F_ij to j"]
+    for a in C:
+        body += [f"F{a} = " + " + ".join(f"(ti{a}{b} + tj{a}{b} + X{a}{b}) * gw{b}" for b in C)]
+        body += [f"acc{a} += F{a}", f"dvdt[j, {a}] -= F{a}"]
+    body += [f"G{a}{b} = vij{a} * gw{b}" for a in C for b in C]
+    body += [ENERGY + ", each side with its own tau"]
+    body += ["xg = 0.5 * (" + " + ".join(f"X{a}{b} * G{a}{b}" for a in C for b in C) + ")"]
+    body += ["de -= " + " + ".join(f"ti{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"]
+    return body + ["dedt[j] -= " + " + ".join(f"tj{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"]
