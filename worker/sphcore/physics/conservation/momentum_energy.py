@@ -33,30 +33,23 @@ def pair_stress(ctx) -> list[str]:
 
 
 def pair(ctx, tname: str) -> list[str]:
-    """The pair's force and work on i, and with each pair visited once on j (-F_ij, its own tau_j)."""
-    C = ctx.C
+    """The pair's force and work on i; with each pair visited once also on j: -F_ij, and the work with its own
+    tau_j. One form for both pair passes: the symmetric pass adds the lines that scatter to j."""
+    C, sym = ctx.C, ctx.symmetric
     if not ctx.plan.strength:
-        if not ctx.symmetric:
-            return [FLUID, "Tij = ti - p[j] * vj_ * vj_ - mij * piij"] + [f"acc{a} += Tij * gw{a}" for a in C] + \
-                ["de -= (ti - 0.5 * mij * piij) * vgw"]
         body = [FLUID, "tj = -p[j] * vj_ * vj_", "Tij = ti + tj - mij * piij", "pv = 0.5 * mij * piij * vgw"]
         for a in C:
-            body += [f"acc{a} += Tij * gw{a}", f"dvdt[j, {a}] -= Tij * gw{a}"]
-        return body + ["de -= ti * vgw - pv", "dedt[j] -= tj * vgw - pv"]
+            body += [f"acc{a} += Tij * gw{a}"] + ([f"dvdt[j, {a}] -= Tij * gw{a}"] if sym else [])
+        return body + ["de -= ti * vgw - pv"] + (["dedt[j] -= tj * vgw - pv"] if sym else [])
     body = pair_stress(ctx)
-    if not ctx.symmetric:
-        body += [MOMENTUM]
-        for a in C:
-            body += [f"acc{a} += " + " + ".join(f"(ti{a}{b} + {tname}[j, {a}, {b}] + X{a}{b}) * gw{b}" for b in C)]
-        body += [ENERGY]
-        return body + ["de -= " + " + ".join(f"(ti{a}{b} + 0.5 * X{a}{b}) * vij{a} * gw{b}" for a in C for b in C)]
-    body += [f"tj{a}{b} = tj{b}{a}" if a > b else f"tj{a}{b} = {tname}[j, {a}, {b}]" for a in C for b in C]
-    body += [MOMENTUM + "; -F_ij to j"]
+    # tau is symmetric: the lower triangle names the upper one; the corrected tau M^-1 (tc) is read in full
+    body += [f"tj{a}{b} = tj{b}{a}" if a > b and tname == "tau" else f"tj{a}{b} = {tname}[j, {a}, {b}]" for a in C for b in C]
+    body += [MOMENTUM + ("; -F_ij to j" if sym else "")]
     for a in C:
         body += [f"F{a} = " + " + ".join(f"(ti{a}{b} + tj{a}{b} + X{a}{b}) * gw{b}" for b in C)]
-        body += [f"acc{a} += F{a}", f"dvdt[j, {a}] -= F{a}"]
+        body += [f"acc{a} += F{a}"] + ([f"dvdt[j, {a}] -= F{a}"] if sym else [])
     body += [f"G{a}{b} = vij{a} * gw{b}" for a in C for b in C]
-    body += [ENERGY + ", each side with its own tau"]
+    body += [ENERGY + (", each side with its own tau" if sym else "")]
     body += ["xg = 0.5 * (" + " + ".join(f"X{a}{b} * G{a}{b}" for a in C for b in C) + ")"]
     body += ["de -= " + " + ".join(f"ti{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"]
-    return body + ["dedt[j] -= " + " + ".join(f"tj{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"]
+    return body + (["dedt[j] -= " + " + ".join(f"tj{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"] if sym else [])
