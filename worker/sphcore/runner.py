@@ -132,7 +132,7 @@ class Simulation:
     step: int = 0
     hist: np.ndarray = field(default_factory=lambda: np.zeros((0, len(HISTORY))))
     rates_current: bool = False
-    # the neighbours' dh/dt that the continuity's grad-h term reads (codegen._pair_continuity) hold the last
+    # the neighbours' dh/dt that the continuity's grad-h term reads (sphcore.physics.conservation.continuity) hold the last
     # right-hand side's values: after setup they do not yet, after a restore from a file that stores them they do
     lagged_dhdt_ready: bool = False
 
@@ -153,7 +153,7 @@ class Simulation:
         """The right-hand side at the current state (fills p, cs, derivatives); returns dt.
 
         With variable h the continuity's grad-h term reads the neighbours' dh/dt of the previous evaluation
-        (codegen._pair_continuity); on a fresh state a first evaluation provides them."""
+        (sphcore.physics.conservation.continuity); on a fresh state a first evaluation provides them."""
         self.rates_current = True
         args = (self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
         try:
@@ -438,29 +438,12 @@ def _limiting_particle(sim: Simulation) -> int:
 
 
 def time_step_criteria(sim: Simulation) -> np.ndarray:
-    """Each particle's time step from the current rates: the generated ``time_step`` per particle (Courant with
-    the AV signal, force, density change and, with fracture, damage growth; physics.md 1.6), without dt_max.
+    """Each particle's time step from the current rates, the generated ``particle_time_step`` (every slot's
+    vote: Courant with the AV signal, force, density change, damage growth; physics.md §8), without dt_max.
     A NaN criterion (a non-finite state) is -inf, so that it is the smallest."""
-    a = sim.arrays
-    prm = a["prm"]
-    c2 = a["cs"] ** 2
-    if sim.plan.strength:
-        ms = a["mat_mu"][a["mat"]]
-        if sim.plan.fracture:
-            ms = ms * (1.0 - np.minimum(a["dmg"] ** sim.sc.dim, 1.0))
-        c2 = c2 + 4.0 * ms / (3.0 * a["rho"])
-    cl = np.sqrt(c2)
-    sig = cl + 1.2 * (prm[P["alpha"]] * cl + prm[P["beta"]] * a["mumax"])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dt = np.where(sig > 0, prm[P["courant"]] * a["h"] / sig, np.inf)
-        acc = np.sqrt(np.sum(a["dvdt"] ** 2, axis=1))
-        dt = np.minimum(dt, np.where(acc > 0, prm[P["force_factor"]] * np.sqrt(a["h"] / acc), np.inf))
-        rr = np.abs(a["drhodt"]) / a["rho"]
-        dt = np.minimum(dt, np.where(rr > 0, prm[P["courant"]] / rr, np.inf))
-        if sim.plan.fracture:
-            growing = (a["ddmgdt"] > 0) & (a["dmg"] < 1.0)
-            dt = np.minimum(dt, np.where(growing, prm[P["damage_factor"]] * (a["dmg"] + 0.1) / a["ddmgdt"], np.inf))
-    return np.where(np.isnan(dt), -np.inf, dt)
+    out = np.empty(sim.n)
+    sim.mod.time_step_votes(out, *sim.state_args(), *sim.material_args(), sim.arrays["prm"])
+    return np.where(np.isnan(out), -np.inf, out)
 
 
 def _series_rows(hist: np.ndarray, wall_per_step: float) -> dict[str, np.ndarray]:

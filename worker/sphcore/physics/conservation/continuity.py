@@ -38,3 +38,8 @@ def density_rate(ctx, dhdt_out: str = "dhdt") -> list[str]:
         "drhodt[i] = mi * dni",
         f"{dhdt_out}[i] = -hi * dni / ({D}.0 * ni)",
     ]
+
+
+def time_step(ctx) -> list[str]:
+    """A bounded relative density change per step, dt <= C rho / |drho/dt|."""
+    return ["rr = abs(drhodt[i]) / rho[i]", "if rr > 0.0:", "    dti = min(dti, prm[P_COURANT] / rr)"]

@@ -53,3 +53,9 @@ def pair(ctx, tname: str) -> list[str]:
     body += ["xg = 0.5 * (" + " + ".join(f"X{a}{b} * G{a}{b}" for a in C for b in C) + ")"]
     body += ["de -= " + " + ".join(f"ti{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"]
     return body + (["dedt[j] -= " + " + ".join(f"tj{a}{b} * G{a}{b}" for a in C for b in C) + " + xg"] if sym else [])
+
+
+def time_step(ctx) -> list[str]:
+    """The force criterion dt <= f_a sqrt(h / |dv/dt|) (Monaghan 1992)."""
+    return ["a2 = " + " + ".join(f"dvdt[i, {a}] * dvdt[i, {a}]" for a in ctx.C),
+            "if a2 > 0.0:", "    dti = min(dti, prm[P_FORCE_FACTOR] * math.sqrt(hi / math.sqrt(a2)))"]

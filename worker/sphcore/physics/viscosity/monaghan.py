@@ -80,3 +80,9 @@ def pair(ctx) -> list[str]:
     rho_bar = "* irhob" if ctx.plan.xsph else "/ (0.5 * (rhoi + rhoj))"
     body += [f"piij = (-alpha * 0.5 * (ci + cs[j]) * muij + beta * muij * muij) {rho_bar}", "mu_max = max(mu_max, -muij)"]
     return body + (["mumax[j] = max(mumax[j], -muij)"] if ctx.symmetric else [])
+
+
+def signal(ctx) -> list[str]:
+    """The Courant condition's signal speed with the viscosity's share, c_L + 1.2 (alpha c_L + beta mu_max)
+    (Monaghan 1992; miluphcuda predictor_corrector.cu)."""
+    return ["sig = cl + 1.2 * (prm[P_ALPHA] * cl + prm[P_BETA] * mumax[i])"]

@@ -39,3 +39,8 @@ def first_pass_pair(ctx) -> list[str]:
 
 def first_pass_end(ctx) -> list[str]:
     return []
+
+
+def signal(ctx) -> list[str]:
+    """The Courant condition's signal speed: the wave speed alone."""
+    return ["sig = cl"]
