@@ -198,3 +198,18 @@ def damaged_pressure(p: float, damage: float) -> float:
     if p < 0.0:
         return (1.0 - damage) * p
     return p
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def flaw_growth(smax, damage, K, mu, rho, thresholds_row, n_flaws, n_active, support_radius, law, crack_speed_factor):
+    """Steps 2-4 of the module docstring for one particle: activate the flaws below eps = sigma_max / ((1-D) E)
+    (the count only grows), then the rate of d = D^(1/dim). Returns (n_active, dd/dt)."""
+    E = 9.0 * K * mu / (3.0 * K + mu)
+    if smax > 0.0 and damage < 1.0:
+        na = count_active(thresholds_row, n_flaws, smax / ((1.0 - damage) * E))
+        if na > n_active:
+            n_active = na
+    rate = 0.0
+    if n_active > 0:
+        rate = damage_rate(n_active, n_flaws, crack_speed(K, mu, damage, rho, crack_speed_factor), support_radius, law)
+    return n_active, rate

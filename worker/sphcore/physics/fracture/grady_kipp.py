@@ -36,7 +36,7 @@ Params = GradyKipp
 
 
 def imports(ctx) -> list[str]:
-    lines = ["from sphcore.physics.fracture.damage import count_active, damage_rate, damage_cap, crack_speed, damaged_pressure"]
+    lines = ["from sphcore.physics.fracture.damage import flaw_growth, damage_cap, damaged_pressure"]
     return lines + ([f"from sphcore.physics.fracture.damage import max_principal_stress_{ctx.D}d"] if ctx.D > 1 else [])
 
 
@@ -47,27 +47,19 @@ def damaged_stress(ctx) -> list[str]:
 
 
 def particle(ctx) -> list[str]:
-    """Flaw activation at eps = sigma_max / ((1 - D) E) and the damage-root rate (needs sg<ab>, sgzz, Di)."""
+    """Flaw activation at eps = sigma_max / ((1 - D) E) and the damage-root rate (damage.flaw_growth), from the
+    largest principal stress of sigma = sg<ab> (and sgzz below 3D) and D_i."""
     smax = {1: "smax = max(sg00, sgzz)",
             2: "smax = max_principal_stress_2d(sg00, sg01, sg11, sgzz)",
             3: "smax = max_principal_stress_3d(sg00, sg01, sg02, sg11, sg12, sg22)"}[ctx.D]
-    body = [
-        smax,
-        "Kk = mat_K[k]", "muk = mat_mu[k]", "E_y = 9.0 * Kk * muk / (3.0 * Kk + muk)",
-        "if smax > 0.0 and Di < 1.0:",
-        "    strain = smax / ((1.0 - Di) * E_y)",
-        "    na = count_active(flaws[i], n_flaws[i], strain)",
-        "    if na > n_act[i]:",
-        "        n_act[i] = na",
-        "if n_act[i] > 0:",
-        "    cg = crack_speed(Kk, muk, Di, rhoi, mat_cg[k])",
-        "    ddmgdt[i] = damage_rate(n_act[i], n_flaws[i], cg, SUPPORT * h[i], law)",
-    ]
     return [
         "# flaw activation at eps = sigma_max / ((1 - D) E) and growth dD^(1/d)/dt = n_act c_g / R_s "
         "(Grady & Kipp 1980; Benz & Asphaug 1995; docs/physics.md §9)",
         "law = mat_law[k]", "ddmgdt[i] = 0.0", "if law >= 0 and n_flaws[i] > 0:",
-    ] + ["    " + line for line in body]
+        "    " + smax,
+        "    n_act[i], ddmgdt[i] = flaw_growth(smax, Di, mat_K[k], mat_mu[k], rhoi, flaws[i], n_flaws[i], n_act[i], "
+        "SUPPORT * h[i], law, mat_cg[k])",
+    ]
 
 
 def correct(ctx) -> list[str]:
