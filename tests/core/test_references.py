@@ -12,10 +12,6 @@ from sphcore.analytic import cantilever_period, sod_l1_errors
 from sphcore.io import ResultReader
 from sphcore.references import observables, reference_error
 
-#: the plate without the gradient corrections: cheaper, and what the test's numbers were measured with
-PLAIN = {"velocity_gradient_correction": False, "kernel_gradient_correction": False}
-
-
 def test_sod_reference_error_is_recorded_by_the_runner_and_matches_a_fresh_measurement(tmp_path):
     sc = example("sod_shock_tube", bodies=[
         {"name": "left", "material": "gas", "shape": {"kind": "box", "min": [-0.5], "max": [0.5]}, "pressure": 1.0, "dx": 0.01},
@@ -73,22 +69,24 @@ def test_hel_precursor_error(tmp_path):
 
 
 def test_cantilever_period_on_a_coarse_plate(tmp_path):
-    """Five particles through the thickness, the first quarter period: one zero crossing of the tip velocity."""
-    sc = example("oscillating_plate", resolution={"dx": 0.004}, time={"t_end": 0.1}, output={"snapshot_interval": 0.004},
-                 physics=PLAIN)
+    """Five particles through the thickness, the first quarter period: one zero crossing of the tip velocity.
+
+    The example's own physics (corrected gradients): the plan test_validation_2d's cantilever and test_threads
+    compile anyway, so this file adds no compile of its own."""
+    sc = example("oscillating_plate", resolution={"dx": 0.004}, time={"t_end": 0.1}, output={"snapshot_interval": 0.004})
     result, rd = run(sc, tmp_path)
     ref = result.accuracy["reference_error"]
     assert ref["metric"] == "period_error"
     assert ref["period_reference"] == pytest.approx(0.2541, rel=2e-3)  # the example's documented period
     assert ref["crossings"] >= 1 and ref["tip_particles"] == 5
-    # coarse SPH plates are too soft: the period comes out long (measured +38 % at dx = 0.004, +36 % with the corrections)
-    assert 0.0 < ref["period_error_signed"] < 0.6, ref
+    # coarse SPH plates are too soft: the period comes out long (measured +18.1 % at dx = 0.004 with the example's
+    # corrections, as test_validation_2d's cantilever finds from its own snapshots; +38 % without them)
+    assert 0.0 < ref["period_error_signed"] < 0.3, ref
     assert ref["period"] == pytest.approx(4 * ref["first_crossing"], rel=1e-12)
 
 
 def test_cantilever_no_crossing_is_reported_not_raised(tmp_path):
-    sc = example("oscillating_plate", resolution={"dx": 0.005}, time={"t_end": 0.004}, output={"snapshot_interval": 0.002},
-                 physics=PLAIN)
+    sc = example("oscillating_plate", resolution={"dx": 0.005}, time={"t_end": 0.004}, output={"snapshot_interval": 0.002})
     result, rd = run(sc, tmp_path)
     ref = result.accuracy["reference_error"]
     assert ref["value"] is None and "does not cross zero" in ref["note"]

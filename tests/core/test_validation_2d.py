@@ -130,9 +130,10 @@ def test_impact_conserves_linear_momentum_to_round_off(tmp_path, scheme):
     assert result.accuracy["energy_error"] < 0.01
 
 
-def _plate_period(tmp_path, dx: float) -> float:
-    """First-mode period from the first zero crossing of the tip velocity (T/4 for a pure mode start)."""
-    sc = example("oscillating_plate", resolution={"dx": dx}, time={"t_end": 0.09}, output={"snapshot_interval": 0.0025})
+def _plate_period(tmp_path, dx: float, t_end: float) -> float:
+    """First-mode period from the first zero crossing of the tip velocity (T/4 for a pure mode start), found by
+    ``t_end``: a period longer than 4 t_end fails with "no zero crossing"."""
+    sc = example("oscillating_plate", resolution={"dx": dx}, time={"t_end": t_end}, output={"snapshot_interval": 0.0025})
     result, rd = run(sc, tmp_path, f"plate_{dx}.h5")
     assert result.status == "succeeded", result.error
     assert result.accuracy["energy_error"] < 1e-4  # elastic, clamped (no work done): energy is kept
@@ -157,8 +158,10 @@ def test_cantilever_plate_period(tmp_path):
     from sphcore.analytic import cantilever_period
 
     theory = cantilever_period(2.0e6, 0.3975, 1000.0, 0.02, 0.2)
-    fine = _plate_period(tmp_path, 0.002)
-    coarse = _plate_period(tmp_path, 0.004)
+    # the fine run stops at 0.07 s = 0.276 theory / 4: it sees the crossing of any period up to +10 % (the bound
+    # is +5 %; measured +4.1 %, crossing at 0.0661 s); the coarse one (+18.1 %, crossing at 0.075 s) runs to 0.09 s
+    fine = _plate_period(tmp_path, 0.002, 0.07)
+    coarse = _plate_period(tmp_path, 0.004, 0.09)
     err_fine, err_coarse = fine / theory - 1.0, coarse / theory - 1.0
     print(f"cantilever period: dx=0.004 {coarse:.4f} s ({err_coarse:+.1%}), dx=0.002 {fine:.4f} s ({err_fine:+.1%}), theory {theory:.4f} s")
     assert 0.0 < err_fine < 0.05
