@@ -11,11 +11,11 @@ D = 0 and the rock stays intact.
 
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 from pydantic import Field, model_validator
 
+from .radial import radial_return
 from ..params import Modulus, Strict
 
 KIND = "collins"
@@ -59,7 +59,4 @@ def yield_stress(row, pressure, damage):
 
 def yield_factor(row, j2, pressure, internal_energy, plastic_strain, strain_rate, damage):
     """Radial return onto sqrt(3 J2) = Y(P, D)."""
-    y = yield_stress(row, pressure, damage)
-    if 3.0 * j2 > y * y:
-        return y / math.sqrt(3.0 * j2)
-    return 1.0
+    return radial_return(yield_stress(row, pressure, damage), j2)

@@ -14,6 +14,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
+from .radial import radial_return
 from ..params import Modulus, Strict
 
 KIND = "johnson_cook"
@@ -68,7 +69,4 @@ def flow_stress(row, internal_energy, plastic_strain, strain_rate):
 
 def yield_factor(row, j2, pressure, internal_energy, plastic_strain, strain_rate, damage):
     """Radial return onto sqrt(3 J2) = Y_JC."""
-    y = flow_stress(row, internal_energy, plastic_strain, strain_rate)
-    if 3.0 * j2 > y * y:
-        return y / math.sqrt(3.0 * j2)
-    return 1.0
+    return radial_return(flow_stress(row, internal_energy, plastic_strain, strain_rate), j2)
