@@ -559,6 +559,20 @@ def _carry_over(writer, source: Path, t_resume: float) -> int:
     return len(keep)
 
 
+# ---------------------------------------------------------------------------------------------
+#: steps of the first chunk; later chunks take about CHUNK_SECONDS of wall time, MAX_CHUNK steps at most
+FIRST_CHUNK = 8
+CHUNK_SECONDS = 0.5
+MAX_CHUNK = 100_000
+#: steps since the last cell sort after which the next snapshot time sorts the particles again
+REORDER_STEPS = 200
+#: the trip code of an energy error above guards.max_energy_error (the compiled guards' codes are codegen.TRIPS)
+ENERGY_TRIP = -1
+#: trips that end the run also when guards.on_trip is "warn": position, velocity, density, internal energy,
+#: deviatoric stress, damage, time-step collapse, smoothing length, kernel wider than the periodic domain
+FATAL_TRIPS = (1, 2, 3, 4, 5, 6, 8, 12, 13)
+
+
 def run_scenario(
     scenario: Scenario,
     out_path: Path | str,
@@ -569,233 +583,389 @@ def run_scenario(
     attrs: dict | None = None,
 ) -> RunResult:
     """Run ``scenario`` and write its HDF5 result to ``out_path`` (``plan``: the scenario's plan when the caller
-    has resolved it, as the worker does to compare it with the job's stored plan)."""
-    from .io import ResultWriter, write_xdmf
+    has resolved it, as the worker does to compare it with the job's stored plan).
 
+    Prepare the simulation (setup, compile, the t = 0 references, the resumed state), open the result file, write
+    the starting series row and snapshot, step to the end, then record cost and accuracy in the file."""
     control = control or RunControl()
     out_path = Path(out_path)
-    sc = scenario
+    resumed = str(resume_from) if resume_from is not None else None
     wall0 = time.perf_counter()
+    start = _prepare(scenario, plan, resume_from)
+    sim = start.sim
+    plan_record = _plan_record(sim.plan)
+    root_attrs = _root_attrs(sim, resumed, attrs)
+    output = _Output(_open_writer(out_path, sim, plan_record, root_attrs), sim, control)
+    accounts = _Accounts(start.reference, start.p_scale, start.l_scale, start.first_row)
+    if resumed:
+        output.count = _carry_over(output.writer, Path(resumed), sim.t)
+    output.append_rows(start.first_row[None, :], 0.0)
+    output.snapshot()
+
+    outcome = _run_steps(sim, output, accounts, control, start.initial_error, wall0)
+
+    cost = _cost(
+        sim,
+        steps=sim.step - (root_attrs["start_step"] or 0),
+        wall_s=time.perf_counter() - wall0,
+        compile_s=start.compile_s,
+        setup_s=start.setup_s,
+        step_s=outcome.step_s,
+        out_s=output.seconds,
+    )
+    accuracy = accounts.accuracy(sim.plan)
+    _close(output.writer, scenario, out_path, outcome, cost, accuracy)
+    return RunResult(
+        status=outcome.status,
+        n_particles=sim.n,
+        steps=sim.step,
+        time=sim.t,
+        snapshots=output.count,
+        cost=cost,
+        accuracy=accuracy,
+        plan=plan_record,
+        diagnostic=outcome.diagnostic,
+        error=outcome.error,
+        resumed_from=resumed,
+        out_path=str(out_path),
+    )
+
+
+@dataclass
+class _Start:
+    """A simulation ready to step, and what its run is measured against."""
+
+    sim: Simulation
+    reference: np.ndarray  # history row of the scenario's t = 0 state (energy and momenta are measured against it)
+    p_scale: float  # sum m|v| at t = 0: the scale of momentum drift
+    l_scale: float  # sum m|r - r_com||v| at t = 0: the scale of angular momentum drift
+    first_row: np.ndarray  # history row of the state the run starts from: t = 0 or the resumed snapshot
+    initial_error: StepError | None  # the starting state's right-hand side raised: the run fails with it
+    setup_s: float
+    compile_s: float
+
+
+def _prepare(sc: Scenario, plan: Plan | None, resume_from: Path | str | None) -> _Start:
+    """Set up and compile the simulation, arm the time-step-collapse guard, take the t = 0 references and, with
+    ``resume_from``, restore that file's last snapshot."""
+    t0 = time.perf_counter()
     sim = setup(sc, plan)
-    setup_s = time.perf_counter() - wall0
-    # compile (or load from cache) every function of the plan before timing the steps
-    tc = time.perf_counter()
-    initial_error = None  # the initial state's right-hand side raised: the run fails with its diagnostic
+    setup_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    initial_error = None
     try:
         dt0 = sim.compile()
     except StepError as err:
         initial_error, dt0 = err, math.inf
-    compile_s = time.perf_counter() - tc
-    # time-step-collapse guard: trip when dt < guards.dt_min_fraction * (dt of the initial state; also on resume)
-    dt_ref = min(dt0, sc.integrator.dt_max or math.inf)
-    if math.isfinite(dt_ref) and dt_ref < 1e299:
-        sim.arrays["prm"][P["dt_min"]] = sc.guards.dt_min_fraction * dt_ref
-    resumed = None
-    snap_index = 0
+    compile_s = time.perf_counter() - t0
+    _arm_time_step_guard(sim, dt0)
     if initial_error is None:
         sim.evaluate()
-    # energy and momenta are measured against the scenario's own t = 0 state, also when resuming
-    ref, p_scale, l_scale = _conservation_reference(sim)
+    reference, p_scale, l_scale = _conservation_reference(sim)
+    first_row = reference
     if resume_from is not None:
-        _restore(sim, Path(resume_from))
-        resumed = str(resume_from)
-        lagged = sim.arrays["dhdt"].copy() if sim.lagged_dhdt_ready else None
-        try:
-            dt0 = sim.evaluate()
-        except StepError as err:
-            initial_error = initial_error or err
-        if lagged is not None:  # the next step reads the dh/dt the interrupted run's last step left
-            sim.arrays["dhdt"][:] = lagged
-        row0 = _initial_row(sim)
-    else:
-        row0 = ref
-    fields = _snapshot_fields(sim)
-    plan_d = sim.plan.model_dump()
-    plan_d["key"] = sim.plan.key
-    plan_d["effects"] = sim.plan.effects()
-    root_attrs = {"code_version": __version__, "resumed_from": resumed or "", "start_time": sim.t, "start_step": sim.step}
-    root_attrs.update(attrs or {})
-    writer = ResultWriter(
+        first_row, resume_error = _resume(sim, Path(resume_from))
+        initial_error = initial_error or resume_error
+    return _Start(sim, reference, p_scale, l_scale, first_row, initial_error, setup_s, compile_s)
+
+
+def _arm_time_step_guard(sim: Simulation, dt0: float) -> None:
+    """Trip time_step_collapse when dt < guards.dt_min_fraction * dt0, the t = 0 state's dt (capped at dt_max;
+    also on resume)."""
+    dt_ref = min(dt0, sim.sc.integrator.dt_max or math.inf)
+    if math.isfinite(dt_ref) and dt_ref < 1e299:
+        sim.arrays["prm"][P["dt_min"]] = sim.sc.guards.dt_min_fraction * dt_ref
+
+
+def _resume(sim: Simulation, path: Path) -> tuple[np.ndarray, StepError | None]:
+    """Restore the last complete snapshot of ``path`` and evaluate its rates; the next step then reads the dh/dt
+    that the interrupted run's last step left, where the file holds them. Returns the restored state's history row
+    and the StepError its right-hand side raised, if any."""
+    _restore(sim, path)
+    lagged = sim.arrays["dhdt"].copy() if sim.lagged_dhdt_ready else None
+    error = None
+    try:
+        sim.evaluate()
+    except StepError as err:
+        error = err
+    if lagged is not None:
+        sim.arrays["dhdt"][:] = lagged
+    return _initial_row(sim), error
+
+
+def _plan_record(plan: Plan) -> dict:
+    """The plan as the result file and the RunResult record it: its settings, key and effects."""
+    record = plan.model_dump()
+    record["key"] = plan.key
+    record["effects"] = plan.effects()
+    return record
+
+
+def _root_attrs(sim: Simulation, resumed: str | None, attrs: dict | None) -> dict:
+    """The result file's root attributes: code version, the file resumed from, the start's time and step, and the
+    caller's ``attrs``."""
+    root = {"code_version": __version__, "resumed_from": resumed or "", "start_time": sim.t, "start_step": sim.step}
+    root.update(attrs or {})
+    return root
+
+
+def _open_writer(out_path: Path, sim: Simulation, plan_record: dict, root_attrs: dict):
+    """Create the result file: scenario, plan, snapshot fields, series and (fracture plans with output.fragments)
+    fragments."""
+    from .io import ResultWriter
+
+    sc = sim.sc
+    return ResultWriter(
         out_path,
         scenario_json=sc.model_dump_json(),
-        plan=plan_d,
+        plan=plan_record,
         n_particles=sim.n,
         dim=sc.dim,
-        fields=fields,
+        fields=_snapshot_fields(sim),
         precision=sc.output.precision,
         series_fields=series_fields(sim.plan),
         fragments=sim.plan.fracture and sc.output.fragments,
         attrs=root_attrs,
     )
-    out_s = 0.0
 
-    def snapshot():
-        nonlocal snap_index, out_s
+
+class _Output:
+    """What a run writes as it goes: series rows, and snapshots with (fracture plans with output.fragments) their
+    fragments. Counts the snapshots (``count``, the next snapshot's index) and the wall time they take."""
+
+    def __init__(self, writer, sim: Simulation, control: RunControl):
+        self.writer, self.sim, self.control = writer, sim, control
+        self.count = 0
+        self.seconds = 0.0
+
+    def append_rows(self, rows: np.ndarray, wall_per_step: float) -> None:
+        self.writer.append_series(_series_rows(rows, wall_per_step))
+
+    def snapshot(self) -> None:
+        """Write the current state's snapshot fields (input particle order), then call control.on_snapshot."""
+        sim = self.sim
         t0 = time.perf_counter()
-        arrays = {f: sim.field(f) for f in fields}
-        writer.write_snapshot(sim.step, sim.t, arrays)
-        if sim.plan.fracture and sc.output.fragments:
-            from .physics.fracture.fragments import find_fragments
+        arrays = {f: sim.field(f) for f in self.writer.fields}
+        self.writer.write_snapshot(sim.step, sim.t, arrays)
+        if sim.plan.fracture and sim.sc.output.fragments:
+            self._fragments(arrays)
+        self.seconds += time.perf_counter() - t0
+        self.control.on_snapshot(self.count, sim.t)
+        self.count += 1
 
-            fr = find_fragments(
-                arrays["position"], arrays["mass"] if "mass" in arrays else sim.field("mass"),
-                arrays["velocity"], sim.field("damage"),
-                sc.output.fragment_linking_length * float(np.median(sim.arrays["h"])),
-            )
-            writer.write_fragments(
-                snap_index, count=fr.count, masses=fr.masses, com_velocities=fr.com_velocities,
-                largest_fraction=fr.largest_fraction,
-            )
-        out_s += time.perf_counter() - t0
-        control.on_snapshot(snap_index, sim.t)
-        snap_index += 1
+    def _fragments(self, arrays: dict[str, np.ndarray]) -> None:
+        """Friends-of-friends fragments of the snapshot just written (linking length in units of the median h)."""
+        from .physics.fracture.fragments import find_fragments
 
-    E0 = float(_balance(ref, "total_energy"))
-    e_scale = abs(ref[H["kinetic_energy"]]) + abs(ref[H["internal_energy"]]) + abs(ref[H["potential_energy"]])
-    P0 = _balance(ref, "momentum")
-    L0 = _balance(ref, "angular_momentum")
-    if resumed:
-        snap_index = _carry_over(writer, Path(resume_from), sim.t)
-    writer.append_series(_series_rows(row0[None, :], 0.0))
-    snapshot()
+        sim = self.sim
+        fr = find_fragments(
+            arrays["position"], arrays["mass"] if "mass" in arrays else sim.field("mass"),
+            arrays["velocity"], sim.field("damage"),
+            sim.sc.output.fragment_linking_length * float(np.median(sim.arrays["h"])),
+        )
+        self.writer.write_fragments(
+            self.count, count=fr.count, masses=fr.masses, com_velocities=fr.com_velocities,
+            largest_fraction=fr.largest_fraction,
+        )
 
-    t_end = sc.time.t_end
-    interval = sc.output.snapshot_interval
-    next_snap = min(t_end, (math.floor(sim.t / interval + 1e-9) + 1) * interval)
-    status, diagnostic, error = "succeeded", None, None
-    chunk = 8
-    step_s = 0.0
-    ke_max = max(abs(ref[H["kinetic_energy"]]), abs(row0[H["kinetic_energy"]]))
-    max_drho = 0.0
-    energy_error = 0.0
-    last = row0
-    t_begin = sim.t
-    steps_since_sort = 0
+
+class _Accounts:
+    """Energy and momentum accounts against the scenario's t = 0 state, net of what the boundaries gave the
+    particles (_balance), taken in once per chunk of steps: the relative energy error (against the larger of
+    |KE| + |IE| + |PE| at t = 0 and the largest kinetic energy so far), the largest density change and the last
+    history row."""
+
+    def __init__(self, reference: np.ndarray, p_scale: float, l_scale: float, first_row: np.ndarray):
+        ke = H["kinetic_energy"]
+        self.E0 = float(_balance(reference, "total_energy"))
+        self.e_scale = abs(reference[ke]) + abs(reference[H["internal_energy"]]) + abs(reference[H["potential_energy"]])
+        self.P0 = _balance(reference, "momentum")
+        self.L0 = _balance(reference, "angular_momentum")
+        self.p_scale, self.l_scale = p_scale, l_scale
+        self.ke_max = max(abs(reference[ke]), abs(first_row[ke]))
+        self.energy_error = 0.0
+        self.max_density_change = 0.0
+        self.last = first_row
+
+    def add(self, rows: np.ndarray) -> None:
+        """Take in a chunk's history rows."""
+        self.last = rows[-1]
+        self.ke_max = max(self.ke_max, float(rows[:, H["kinetic_energy"]].max()))
+        self.max_density_change = max(self.max_density_change, float(rows[:, H["max_density_change"]].max()))
+        scale = max(self.e_scale, self.ke_max, 1e-300)
+        drift = float(np.max(np.abs(_balance(rows, "total_energy") - self.E0)) / scale)
+        self.energy_error = max(self.energy_error, drift)
+
+    def accuracy(self, plan: Plan) -> dict:
+        """The run's accuracy record (``reference_error`` is filled in once the file is written)."""
+        dp = np.linalg.norm(_balance(self.last, "momentum") - self.P0)
+        dl = np.linalg.norm(_balance(self.last, "angular_momentum") - self.L0)
+        accuracy = {
+            "energy_error": self.energy_error,
+            "momentum_drift": float(dp / self.p_scale) if self.p_scale > 0 else float(dp),
+            "angular_momentum_drift": float(dl / self.l_scale) if self.l_scale > 0 else float(dl),
+            "max_density_change": self.max_density_change,
+            "reference_error": None,
+        }
+        if has_boundaries(plan):  # the accounts above are net of these (docs/accuracy.md, energy and momentum accounts)
+            last = self.last
+            accuracy["boundary_work"] = float(last[H["boundary_work"]])
+            accuracy["boundary_impulse"] = [float(last[H[f"boundary_impulse_{k}"]]) for k in range(3)]
+            accuracy["boundary_angular_impulse"] = [float(last[H[f"boundary_angular_impulse_{k}"]]) for k in range(3)]
+        return accuracy
+
+
+@dataclass
+class _Outcome:
+    """How the step loop ended, and the wall time spent in the compiled steps."""
+
+    status: str = "succeeded"
+    diagnostic: dict | None = None
+    error: str | None = None
+    step_s: float = 0.0
+
+    def fail(self, diagnostic: dict) -> None:
+        self.status, self.diagnostic, self.error = "failed", diagnostic, diagnostic["message"]
+
+
+def _run_steps(sim: Simulation, output: _Output, accounts: _Accounts, control: RunControl,
+               initial_error: StepError | None, wall0: float) -> _Outcome:
+    """The step loop and its failures: a StepError (of the starting state or raised inside the compiled step) is
+    diagnosed like a guard trip (step_errors.py); any other exception ends the run, keeping what was written."""
+    outcome = _Outcome()
+    if initial_error is not None:
+        outcome.fail(step_error_diagnostic(sim, initial_error))
+        return outcome
     try:
-        if initial_error is not None:
-            raise initial_error
-        while sim.t < t_end * (1 - 1e-12) and sim.step < sc.time.max_steps:
-            if control.should_stop():
-                status = "cancelled"
-                break
-            n_max = min(chunk, sc.time.max_steps - sim.step)
-            t0 = time.perf_counter()
-            try:
-                steps, code, bad = sim.advance(n_max, next_snap)
-            except StepError as err:  # the steps completed before it go into the series; diagnosed below
-                step_s += time.perf_counter() - t0
-                if err.steps:
-                    writer.append_series(_series_rows(sim.hist[:err.steps], (time.perf_counter() - t0) / err.steps))
-                    last = sim.hist[err.steps - 1].copy()
-                raise
-            el = time.perf_counter() - t0
-            step_s += el
-            if steps:
-                rows = sim.hist[:steps]
-                writer.append_series(_series_rows(rows, el / steps))
-                last = rows[-1]
-                ke_max = max(ke_max, float(rows[:, H["kinetic_energy"]].max()))
-                max_drho = max(max_drho, float(rows[:, H["max_density_change"]].max()))
-                scale = max(e_scale, ke_max, 1e-300)
-                energy_error = max(energy_error, float(np.max(np.abs(_balance(rows, "total_energy") - E0)) / scale))
-            # adapt the chunk to about half a second of wall time
-            if steps and el > 0:
-                chunk = int(min(max(steps * 0.5 / el, 1), 100000))
-            steps_since_sort += steps
-            if code == 0 and energy_error > sc.guards.max_energy_error:
-                code, bad = -1, -1
-            if code != 0:
-                if code == -1:
-                    diagnostic = {
-                        "quantity": "energy_error",
-                        "time": sim.t,
-                        "step": sim.step,
-                        "particles": [],
-                        "message": f"relative energy error {energy_error:.3g} exceeds {sc.guards.max_energy_error:g} at t = {sim.t:.6g} s",
-                    }
-                else:
-                    diagnostic = _diagnostic(sim, code, bad)
-                if sc.guards.on_trip == "stop" or code in (1, 2, 3, 4, 5, 6, 8, 12, 13):
-                    status, error = "failed", diagnostic["message"]
-                    break
-            if sim.t >= next_snap * (1 - 1e-12):
-                snapshot()
-                next_snap = min(t_end, next_snap + interval)
-                if steps_since_sort >= 200:
-                    sim.reorder()
-                    steps_since_sort = 0
-            dt_now = float(last[H["dt"]])
-            eta = (t_end - sim.t) / max(sim.t - t_begin, 1e-300) * step_s if sim.t > t_begin else None
-            control.on_progress(
-                {
-                    "step": sim.step,
-                    "time": sim.t,
-                    "t_end": t_end,
-                    "fraction": min(sim.t / t_end, 1.0),
-                    "dt": dt_now,
-                    "wall_seconds": time.perf_counter() - wall0,
-                    "eta_seconds": eta,
-                    "energy_error": energy_error,
-                    "n_particles": sim.n,
-                }
-            )
-        if status == "succeeded" and sim.t < t_end * (1 - 1e-12) and sim.step >= sc.time.max_steps:
-            status, error = "failed", f"time.max_steps = {sc.time.max_steps} reached at t = {sim.t:.6g} s before t_end"
-            diagnostic = {"quantity": "max_steps", "time": sim.t, "step": sim.step, "particles": [], "message": error}
-    except StepError as err:  # raised inside the compiled step: named like a guard trip (step_errors.py)
-        diagnostic = step_error_diagnostic(sim, err)
-        status, error = "failed", diagnostic["message"]
+        _step_to_end(sim, output, accounts, control, outcome, wall0)
+    except StepError as err:
+        outcome.fail(step_error_diagnostic(sim, err))
     except Exception as exc:  # a bug or a resource error: keep what was written
-        status, error = "failed", f"{type(exc).__name__}: {exc}"
-        diagnostic = {"quantity": "exception", "time": sim.t, "step": sim.step, "particles": [], "message": error}
-    wall = time.perf_counter() - wall0
-    steps_done = sim.step - (root_attrs["start_step"] or 0)
-    mom = _balance(last, "momentum")
-    ang = _balance(last, "angular_momentum")
-    cost = {
-        "wall_seconds": wall,
+        message = f"{type(exc).__name__}: {exc}"
+        outcome.fail({"quantity": "exception", "time": sim.t, "step": sim.step, "particles": [], "message": message})
+    return outcome
+
+
+def _step_to_end(sim: Simulation, output: _Output, accounts: _Accounts, control: RunControl, outcome: _Outcome,
+                 wall0: float) -> None:
+    """Advance to time.t_end in chunks, with a snapshot at every output.snapshot_interval (and a cell sort there
+    every REORDER_STEPS steps or more) and progress after each chunk. Stops at control.should_stop, at a trip that
+    ends the run (guards.on_trip "stop", or FATAL_TRIPS) or at time.max_steps."""
+    sc = sim.sc
+    t_end, interval, max_steps = sc.time.t_end, sc.output.snapshot_interval, sc.time.max_steps
+    next_snap = min(t_end, (math.floor(sim.t / interval + 1e-9) + 1) * interval)
+    chunk, t_begin, steps_since_sort = FIRST_CHUNK, sim.t, 0
+    while sim.t < t_end * (1 - 1e-12) and sim.step < max_steps:
+        if control.should_stop():
+            outcome.status = "cancelled"
+            return
+        steps, code, bad, elapsed = _advance_chunk(sim, output, accounts, outcome, min(chunk, max_steps - sim.step),
+                                                   next_snap)
+        if steps and elapsed > 0:
+            chunk = int(min(max(steps * CHUNK_SECONDS / elapsed, 1), MAX_CHUNK))
+        steps_since_sort += steps
+        if code == 0 and accounts.energy_error > sc.guards.max_energy_error:
+            code, bad = ENERGY_TRIP, -1
+        if code != 0:
+            outcome.diagnostic = _trip_diagnostic(sim, code, bad, accounts.energy_error)
+            if sc.guards.on_trip == "stop" or code in FATAL_TRIPS:
+                outcome.fail(outcome.diagnostic)
+                return
+        if sim.t >= next_snap * (1 - 1e-12):
+            output.snapshot()
+            next_snap = min(t_end, next_snap + interval)
+            if steps_since_sort >= REORDER_STEPS:
+                sim.reorder()
+                steps_since_sort = 0
+        control.on_progress(_progress(sim, accounts, t_begin, outcome.step_s, wall0))
+    if sim.t < t_end * (1 - 1e-12) and sim.step >= max_steps:
+        message = f"time.max_steps = {max_steps} reached at t = {sim.t:.6g} s before t_end"
+        outcome.fail({"quantity": "max_steps", "time": sim.t, "step": sim.step, "particles": [], "message": message})
+
+
+def _advance_chunk(sim: Simulation, output: _Output, accounts: _Accounts, outcome: _Outcome, n_max: int,
+                   t_stop: float) -> tuple[int, int, int, float]:
+    """Up to ``n_max`` compiled steps towards ``t_stop``; their history rows go into the series and the accounts.
+    Returns (steps, trip code, tripping particle, wall seconds). On a StepError the rows of the steps completed
+    before it are written (and become the last row) and the error propagates."""
+    t0 = time.perf_counter()
+    try:
+        steps, code, bad = sim.advance(n_max, t_stop)
+    except StepError as err:
+        elapsed = time.perf_counter() - t0
+        outcome.step_s += elapsed
+        if err.steps:
+            output.append_rows(sim.hist[:err.steps], elapsed / err.steps)
+            accounts.last = sim.hist[err.steps - 1].copy()
+        raise
+    elapsed = time.perf_counter() - t0
+    outcome.step_s += elapsed
+    if steps:
+        rows = sim.hist[:steps]
+        output.append_rows(rows, elapsed / steps)
+        accounts.add(rows)
+    return steps, code, bad, elapsed
+
+
+def _trip_diagnostic(sim: Simulation, code: int, bad: int, energy_error: float) -> dict:
+    """The diagnostic of a trip: a compiled guard's (_diagnostic) or the energy account's (ENERGY_TRIP)."""
+    if code != ENERGY_TRIP:
+        return _diagnostic(sim, code, bad)
+    limit = sim.sc.guards.max_energy_error
+    return {
+        "quantity": "energy_error",
+        "time": sim.t,
+        "step": sim.step,
+        "particles": [],
+        "message": f"relative energy error {energy_error:.3g} exceeds {limit:g} at t = {sim.t:.6g} s",
+    }
+
+
+def _progress(sim: Simulation, accounts: _Accounts, t_begin: float, step_s: float, wall0: float) -> dict:
+    """What control.on_progress gets after each chunk (eta: the remaining time at this attempt's stepping rate)."""
+    t_end = sim.sc.time.t_end
+    eta = (t_end - sim.t) / max(sim.t - t_begin, 1e-300) * step_s if sim.t > t_begin else None
+    return {
+        "step": sim.step,
+        "time": sim.t,
+        "t_end": t_end,
+        "fraction": min(sim.t / t_end, 1.0),
+        "dt": float(accounts.last[H["dt"]]),
+        "wall_seconds": time.perf_counter() - wall0,
+        "eta_seconds": eta,
+        "energy_error": accounts.energy_error,
+        "n_particles": sim.n,
+    }
+
+
+def _cost(sim: Simulation, *, steps: int, wall_s: float, compile_s: float, setup_s: float, step_s: float,
+          out_s: float) -> dict:
+    """The run's cost record: wall time and its parts, throughput, peak memory, threads."""
+    return {
+        "wall_seconds": wall_s,
         "compile_seconds": compile_s,
         "setup_seconds": setup_s,
         "stepping_seconds": step_s,
         "output_seconds": out_s,
-        "particle_steps_per_second": sim.n * steps_done / step_s if step_s > 0 else 0.0,
+        "particle_steps_per_second": sim.n * steps / step_s if step_s > 0 else 0.0,
         "peak_memory_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
-        "steps": steps_done,
+        "steps": steps,
         "threads": threads_for(sim.n),
         "threading_layer": _threading_layer(),
     }
-    accuracy = {
-        "energy_error": energy_error,
-        "momentum_drift": float(np.linalg.norm(mom - P0) / p_scale) if p_scale > 0 else float(np.linalg.norm(mom - P0)),
-        "angular_momentum_drift": float(np.linalg.norm(ang - L0) / l_scale) if l_scale > 0 else float(np.linalg.norm(ang - L0)),
-        "max_density_change": max_drho,
-        "reference_error": None,
-    }
-    if has_boundaries(sim.plan):  # the accounts above are net of these (docs/accuracy.md, energy and momentum accounts)
-        accuracy["boundary_work"] = float(last[H["boundary_work"]])
-        accuracy["boundary_impulse"] = [float(last[H[f"boundary_impulse_{k}"]]) for k in range(3)]
-        accuracy["boundary_angular_impulse"] = [float(last[H[f"boundary_angular_impulse_{k}"]]) for k in range(3)]
-    result = RunResult(
-        status=status,
-        n_particles=sim.n,
-        steps=sim.step,
-        time=sim.t,
-        snapshots=snap_index,
-        cost=cost,
-        accuracy=accuracy,
-        plan=plan_d,
-        diagnostic=diagnostic,
-        error=error,
-        resumed_from=resumed,
-        out_path=str(out_path),
-    )
-    from .references import reference_error_of_file  # analytic reference (issue #7): SWMR read of our own file
+
+
+def _close(writer, sc: Scenario, out_path: Path, outcome: _Outcome, cost: dict, accuracy: dict) -> None:
+    """Measure the analytic reference error on the file written so far (issue #7: an SWMR read of our own file),
+    record status, cost, accuracy and diagnostic in its attributes, close it and write the XDMF sidecar."""
+    from .io import write_xdmf
+    from .references import reference_error_of_file
 
     accuracy["reference_error"] = reference_error_of_file(sc, out_path)
-    writer.set_attrs({"status": status, "cost": cost, "accuracy": accuracy, "diagnostic": diagnostic or {}, "error": error or ""})
+    writer.set_attrs({"status": outcome.status, "cost": cost, "accuracy": accuracy,
+                      "diagnostic": outcome.diagnostic or {}, "error": outcome.error or ""})
     writer.close()
     try:
         write_xdmf(out_path)
     except Exception:  # the sidecar is a convenience; the HDF5 file is the result
         pass
-    return result
