@@ -115,8 +115,15 @@ def test_steps_completed_in_the_chunk_before_the_exception_are_kept(tmp_path, mo
     assert diag["phase"] is None and diag["particles"] == []  # the probes do not raise: nothing to name
     assert result.error.startswith("A division by zero (ZeroDivisionError) in the compiled step"), result.error
     with ResultReader(out) as rd:
-        times = rd.series()["time"]
+        series = rd.series()
+        times = series["time"]
         assert len(times) == 4 and times[-1] == diag["time"] == result.time > 0.0
+        # and the accounts: the energy error is the largest drift of those steps' rows, not 0
+        e = series["total_energy"] - series["boundary_work"] if "boundary_work" in series else series["total_energy"]
+        scale = max(abs(series["kinetic_energy"][0]) + abs(series["internal_energy"][0]) + abs(series["potential_energy"][0]),
+                    float(np.abs(series["kinetic_energy"]).max()))
+        drift = float(np.abs(e[1:] - e[0]).max()) / scale
+        assert drift > 0.0 and result.accuracy["energy_error"] == pytest.approx(drift, rel=1e-9)
 
 
 def test_an_exception_at_the_initial_state(tmp_path, zero_reference_density):

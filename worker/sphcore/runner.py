@@ -788,8 +788,8 @@ class _Accounts:
         self.last = first_row
 
     def add(self, rows: np.ndarray) -> None:
-        """Take in a chunk's history rows."""
-        self.last = rows[-1]
+        """Take in a chunk's history rows (the last one is copied: the next chunk reuses the history buffer)."""
+        self.last = rows[-1].copy()
         self.ke_max = max(self.ke_max, float(rows[:, H["kinetic_energy"]].max()))
         self.max_density_change = max(self.max_density_change, float(rows[:, H["max_density_change"]].max()))
         scale = max(self.e_scale, self.ke_max, 1e-300)
@@ -887,7 +887,7 @@ def _advance_chunk(sim: Simulation, output: _Output, accounts: _Accounts, outcom
                    t_stop: float) -> tuple[int, int, int, float]:
     """Up to ``n_max`` compiled steps towards ``t_stop``; their history rows go into the series and the accounts.
     Returns (steps, trip code, tripping particle, wall seconds). On a StepError the rows of the steps completed
-    before it are written (and become the last row) and the error propagates."""
+    before it are written and taken into the accounts, and the error propagates."""
     t0 = time.perf_counter()
     try:
         steps, code, bad = sim.advance(n_max, t_stop)
@@ -896,7 +896,7 @@ def _advance_chunk(sim: Simulation, output: _Output, accounts: _Accounts, outcom
         outcome.step_s += elapsed
         if err.steps:
             output.append_rows(sim.hist[:err.steps], elapsed / err.steps)
-            accounts.last = sim.hist[err.steps - 1].copy()
+            accounts.add(sim.hist[:err.steps])
         raise
     elapsed = time.perf_counter() - t0
     outcome.step_s += elapsed
