@@ -25,6 +25,7 @@ from . import fields as registry
 from .codegen import (H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, periodic_bounds, argument_names, has_boundaries, history_columns,
                       load_plan_module, plan_lock)
 from .physics.eos import EOS_KIND_ID, N_PARAMS as N_EOS_PARAMS, parameter_row as eos_row
+from .physics.fracture import FRACTURE_MODELS
 from .kernels import KERNELS
 from .particles import build_particles
 from .physics.strength import N_PARAMS as N_STRENGTH_PARAMS, STRENGTH_KIND_ID, parameter_row
@@ -288,8 +289,8 @@ def _permute_rows(a, seq, first):
 
 
 def _materials(sc: Scenario, names: list[str]) -> dict[str, np.ndarray]:
-    from .physics.fracture.damage import GROWTH_LAW
-
+    """The material table: one row per material of each array (codegen.MATERIAL_ARRAYS), from the parameters
+    of its EOS, strength and fracture models."""
     k = len(names)
     out = {
         "mat_eos_kind": np.zeros(k, dtype=np.int64),
@@ -310,10 +311,8 @@ def _materials(sc: Scenario, names: list[str]) -> dict[str, np.ndarray]:
         out["mat_K"][i] = m.bulk_modulus()
         out["mat_strength_kind"][i] = STRENGTH_KIND_ID[m.strength.kind]
         out["mat_strength"][i] = parameter_row(m.strength)
-        if m.fracture.kind == "grady_kipp":
-            out["mat_law"][i] = GROWTH_LAW[m.fracture.growth_law]
-            out["mat_cg"][i] = m.fracture.crack_speed_factor
-            out["mat_dmgS"][i] = 1 if m.fracture.damage_acts_on_shear else 0
+        for column, value in FRACTURE_MODELS[m.fracture.kind].parameters(m.fracture).items():
+            out[column][i] = value
     return out
 
 

@@ -24,7 +24,7 @@ import math
 
 from numba import njit
 
-GROWTH_LAW = {"benz_asphaug": 0, "fraction": 1, "cube_root": 2}
+from .grady_kipp import GROWTH_LAW  # noqa: F401  (the ids damage_rate dispatches on)
 
 #: local strain of a fully damaged particle under tension: above every threshold, still finite
 BROKEN_STRAIN = 1.0e300

@@ -14,6 +14,8 @@ from pydantic import Field
 from ..params import Strict
 
 KIND = "grady_kipp"
+#: growth-law ids of ``mat_law`` (sphcore.physics.fracture.damage.damage_rate)
+GROWTH_LAW = {"benz_asphaug": 0, "fraction": 1, "cube_root": 2}
 FIELDS = ("damage_root", "damage", "damage_root_rate", "damage_root_start", "damage_root_rate_start",
           "active_flaws", "flaw_thresholds", "flaw_count")
 
@@ -33,6 +35,13 @@ class GradyKipp(Strict):
 
 
 Params = GradyKipp
+
+
+def parameters(p: GradyKipp) -> dict[str, float]:
+    """The material's entries of the fracture columns of the material table (the rest of a row is its EOS's and
+    strength model's)."""
+    return {"mat_law": GROWTH_LAW[p.growth_law], "mat_cg": p.crack_speed_factor,
+            "mat_dmgS": 1 if p.damage_acts_on_shear else 0}
 
 
 def imports(ctx) -> list[str]:

@@ -17,6 +17,11 @@ class NoFracture(Strict):
 Params = NoFracture
 
 
+def parameters(p: NoFracture) -> dict[str, float]:
+    """No fracture columns: the table's defaults (growth law -1: no flaws grow)."""
+    return {}
+
+
 def imports(ctx) -> list[str]:
     return []
 
