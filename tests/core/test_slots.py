@@ -22,7 +22,7 @@ from plan_sources import sample_plans  # noqa: E402
 INTERFACES = {
     "eos": (eos.EOS_MODELS, ("KIND", "Params", "PARAMS", "parameters", "pressure_sound")),
     "strength": (STRENGTH_MODELS, ("KIND", "Params", "HYPOELASTIC", "NEEDS", "parameters", "yield_factor")),
-    "fracture": (fracture.FRACTURE_MODELS, ("KIND", "Params", "FIELDS", "imports", "damaged_stress", "particle",
+    "fracture": (fracture.FRACTURE_MODELS, ("KIND", "Params", "FIELDS", "parameters", "imports", "damaged_stress", "particle",
                                             "correct", "time_step", "guards", "shear_modulus_factor", "damage")),
     "viscosity": (viscosity.VISCOSITY_MODELS, ("KIND", "Params", "FIELDS", "pair_setup", "first_pass_particle",
                                                "first_pass_pair", "first_pass_end", "pair_particle", "pair")),
