@@ -37,6 +37,16 @@ A_MAT = {
     2: np.array([[0.3, -0.7], [1.1, 0.2]]),
     3: np.array([[0.3, -0.7, 0.25], [1.1, 0.2, -0.4], [-0.5, 0.9, -0.15]]),
 }
+#: The uncorrected 3D elastic box runs the plan of tests/core/test_pair_terms.py (elastic strength, Grady-Kipp
+#: fracture, Monaghan viscosity, Monaghan-Gray artificial stress): one cold 3D compile fewer for the suite. Those
+#: terms touch neither gradv nor drho/dt of the linear field, nor any rate of a body at rest under uniform
+#: compression (no viscosity at v = 0, no artificial stress without tension, D = 0), so the checks are the
+#: plain operator's as before.
+ALL_TERMS_3D = (
+    {**ELASTIC, "fracture": {"kind": "grady_kipp", "weibull_k": 1e30, "weibull_m": 9.0}},
+    {"artificial_viscosity": {"kind": "monaghan", "alpha": 1.0, "beta": 2.0},
+     "artificial_stress": {"kind": "monaghan_gray", "pairs": "all"}},
+)
 N_SIDE = {2: 16, 3: 12}
 ROUND_OFF = 1e-12  # relative; the sums have < 100 terms of size |A| (measured error 3e-15)
 
@@ -54,7 +64,7 @@ def lattice_moment(dim, h_over_dx):
     return c
 
 
-def box_scene(dim, material, *, correction=False, h_over_dx=1.3, n=None, body=None):
+def box_scene(dim, material, *, correction=False, h_over_dx=1.3, n=None, body=None, physics=None):
     n = n or N_SIDE[dim]
     b = {"name": "box", "material": "m", "shape": {"kind": "box", "min": [0.0] * dim, "max": [1.0] * dim}}
     b.update(body or {})
@@ -63,7 +73,7 @@ def box_scene(dim, material, *, correction=False, h_over_dx=1.3, n=None, body=No
             "dim": dim,
             "materials": {"m": material},
             "bodies": [b],
-            "physics": {"artificial_viscosity": {"kind": "none"}, "velocity_gradient_correction": correction},
+            "physics": {"artificial_viscosity": {"kind": "none"}, **(physics or {}), "velocity_gradient_correction": correction},
             "resolution": {"dx": 1.0 / n, "h_over_dx": h_over_dx, "kernel": "cubic_spline"},
             "time": {"t_end": 1e-3},
             "output": {"snapshot_interval": 1e-3},
@@ -78,6 +88,11 @@ def interior(sim):
     mask = np.all((x - x.min(axis=0) > reach) & (x.max(axis=0) - x > reach), axis=1)
     assert mask.sum() >= 16
     return mask
+
+
+def plain_elastic_box(dim):
+    """The uncorrected elastic box: in 3D on the plan of ALL_TERMS_3D."""
+    return box_scene(dim, ELASTIC) if dim == 2 else box_scene(dim, ALL_TERMS_3D[0], physics=ALL_TERMS_3D[1])
 
 
 def with_linear_velocity(sc, A):
@@ -100,7 +115,7 @@ def test_lattice_moment_values():
 def test_velocity_gradient_and_continuity_of_a_linear_field(dim):
     A = A_MAT[dim]
     norm = np.linalg.norm(A)
-    sim = with_linear_velocity(box_scene(dim, ELASTIC), A)
+    sim = with_linear_velocity(plain_elastic_box(dim), A)
     inn = interior(sim)
     c = lattice_moment(dim, 1.3)
     g = sim.arrays["gradv"]
@@ -134,10 +149,12 @@ def test_corrected_velocity_gradient_exact_for_every_particle(dim):
 @pytest.mark.parametrize("dim", (2, 3))
 def test_gradient_of_a_constant_pressure_vanishes_in_the_interior(dim):
     """v = 0, uniform compressed rho: p0 = K (rho/rho0 - 1) = 2e7 Pa everywhere."""
-    sim = setup(box_scene(dim, ELASTIC))
+    sim = setup(plain_elastic_box(dim))
     sim.arrays["rho"][:] = 1.02 * RHO0
     sim.arrays["v"][:] = 0.0
     sim.evaluate()
+    for extra in ("R", "dmg"):  # the 3D plan's artificial stress and damage are inert here
+        assert extra not in sim.arrays or np.max(np.abs(sim.arrays[extra])) == 0.0
     p0 = K_BULK * 0.02
     assert np.allclose(sim.arrays["p"], p0, rtol=1e-12)
     h = sim.arrays["h"][0]

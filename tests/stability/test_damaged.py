@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from stability_helpers import all_finite, dt_ratio, hard, raw, run
 
-from sphcore.schema import Scenario
+from sphcore.schema import Scenario, resolve_plan
 
 G, H0 = 9.81, 0.1
 #: Martin & Moyce (1952), Phil. Trans. R. Soc. A 244, 312-324, fig. 3: surge front of a collapsing column with
@@ -71,12 +71,19 @@ def test_fully_damaged_column_slumps_like_the_fluid(tmp_path):
     Z_mm = np.interp(T, MARTIN_MOYCE_N2_2[:, 0], MARTIN_MOYCE_N2_2[:, 1])
     print("Martin & Moyce n^2 = 2: T", T.round(2).tolist(), "Z", Z.round(3).tolist(), "experiment", Z_mm.round(3).tolist())
     assert np.all(np.abs(Z / Z_mm - 1.0) < 0.12), Z / Z_mm - 1.0
-    # the intact solid (same material without fracture) stands: elastic, mu = 3e5 Pa >> rho g H = 981 Pa
+    # the intact solid (same material, undamaged) stands: elastic, mu = 3e5 Pa >> rho g H = 981 Pa. The body
+    # gets no flaws (bodies[].flaws = false), so its damage stays 0 and it runs the damaged column's plan: the
+    # same compiled code with D = 0 (sigma = -p I + S) instead of a plan without fracture
     d = raw("damaged_column_2d")
-    d["materials"]["rubble"]["fracture"] = {"kind": "none"}
     del d["bodies"][0]["initial_damage"]
+    d["bodies"][0]["flaws"] = False
     d["time"]["t_end"] = 0.05
-    res_s, rd_s = run(Scenario.model_validate(d), tmp_path, "solid.h5")
-    xs = rd_s.snapshot(rd_s.n_snapshots - 1, ["position"])["position"]
+    sc_s = Scenario.model_validate(d)
+    assert resolve_plan(sc_s) == resolve_plan(hard("damaged_column_2d"))
+    res_s, rd_s = run(sc_s, tmp_path, "solid.h5")
+    assert res_s.status == "succeeded", res_s.error
+    last_s = rd_s.snapshot(rd_s.n_snapshots - 1, ["position", "damage"])
+    assert np.all(last_s["damage"] == 0.0)
+    xs = last_s["position"]
     print("intact solid front at 0.05 s", xs[:, 0].max(), "damaged", fd[1, 0])
     assert xs[:, 0].max() < 0.0475 + 0.002 < fd[1, 0]
