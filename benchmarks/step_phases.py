@@ -61,6 +61,7 @@ def main() -> None:
         "particle_update": lambda: m.particle_update(sim.t, *st, *mt, prm),
         "pair_pass": lambda: m.pair_pass(sim.t, *st, *mt, prm, *g),
         "rhs": lambda: m.rhs(sim.t, *st, *mt, prm),
+        **({"stress_rate": lambda: m.stress_rate(*st, *mt)} if hasattr(m, "stress_rate") else {}),
         "time_step": lambda: m.time_step(*st, *mt, prm),
         "save_start": lambda: m.save_start(*st, 0.0),  # c = 0: the state stays
         "stage": lambda: m.stage(*st, 0.0, 0.0),  # y = y0: restores the saved state

@@ -5,17 +5,14 @@ Jaumann rate, the radial return to the material's yield surface, the shear-wave 
 
 from __future__ import annotations
 
-import math
-
 from . import STRENGTH_KIND_ID, YIELD_INPUTS
 
 
 def imports(ctx) -> list[str]:
-    lines = ["from sphcore.physics import strength", "from sphcore.physics.strength import hooke",
-             "deviatoric = compiled(hooke)", "jaumann_rate = deviatoric.jaumann_rate"]
-    if "strain_rate" in ctx.plan.yield_inputs:
-        lines += ["equivalent_strain_rate = deviatoric.equivalent_strain_rate"]
-    return lines + [f"yield_factor_{kind} = compiled(strength.{kind}).yield_factor" for kind in ctx.plan.yield_models]
+    if not ctx.plan.yield_models:
+        return []
+    return ["from sphcore.physics import strength"] + [
+        f"yield_factor_{kind} = compiled(strength.{kind}).yield_factor" for kind in ctx.plan.yield_models]
 
 
 def particle(ctx, damaged_stress: list[str]) -> list[str]:
@@ -44,57 +41,34 @@ def pair_particle(ctx, tname: str) -> list[str]:
 
 
 def stress_rate(ctx) -> list[str]:
-    """The per-particle body of the generated ``stress_rate``: Hooke's law with the Jaumann rate, and the
-    equivalent strain rate where a yield stress reads it."""
-    lines = ["# Hooke's law with the Jaumann rate (Libersky et al. 1993; docs/physics.md §4)",
-             "jaumann_rate(gradv[i], S[i], mat_mu[mat[i]], dSdt[i])"]
+    """dS/dt = 2 mu (d - tr(d)/3 I) + W S - S W with d, W the symmetric and antisymmetric parts of L = grad v
+    (Libersky et al. 1993), and the equivalent strain rate where a yield stress reads it."""
+    C = ctx.C
+    lines = ["# Hooke's law with the Jaumann rate (Libersky et al. 1993; docs/physics.md §4):",
+             "#   dS/dt = 2 mu (d - tr(d)/3 I) + W S - S W,  d = (L + L^T)/2,  W = (L - L^T)/2,  L = grad v",
+             "mu2 = 2.0 * mat_mu[mat[i]]"]
+    for a in C:
+        for b in C:
+            lines += [f"L{a}{b} = gradv[i, {a}, {b}]", f"S{a}{b} = S[i, {a}, {b}]"]
+    lines += ["tr3 = (" + " + ".join(f"L{a}{a}" for a in C) + ") / 3.0"]
+    lines += [f"d{a}{b} = 0.5 * (L{a}{b} + L{b}{a})" for a in C for b in C if a <= b]
+    lines += [f"w{a}{b} = 0.5 * (L{a}{b} - L{b}{a})" for a in C for b in C if a != b]
+    for a in C:
+        for b in C:
+            if b < a:
+                continue
+            hooke = f"mu2 * (d{a}{b} - tr3)" if a == b else f"mu2 * d{a}{b}"
+            # (W S - S W)_ab = sum_c W_ac S_cb - S_ac W_cb; W_aa = 0 drops the c = a and c = b terms
+            rot = "".join((f" + w{a}{c} * S{c}{b}" if c != a else "") + (f" - S{a}{c} * w{c}{b}" if c != b else "") for c in C)
+            lines += [f"r{a}{b} = {hooke}{rot}", f"dSdt[i, {a}, {b}] = r{a}{b}"]
+            if a != b:
+                lines += [f"dSdt[i, {b}, {a}] = r{a}{b}"]
     if "strain_rate" in ctx.plan.yield_inputs:
-        lines += ["eps_rate[i] = equivalent_strain_rate(gradv[i])"]
+        # equivalent strain rate sqrt(2/3 dev(eps_dot) : dev(eps_dot)), the out-of-plane diagonal -tr/3 below 3D
+        sq = [f"(d{min(a, b)}{max(a, b)}{' - tr3' if a == b else ''}) ** 2" for a in C for b in C]
+        sq += ["tr3 * tr3"] * (3 - ctx.D)
+        lines += ["eps_rate[i] = math.sqrt(2.0 / 3.0 * (" + " + ".join(sq) + "))"]
     return lines
-
-
-# ---------------------------------------------------------------------------------------------
-# per-particle physics, compiled into the loop (sphcore.jit.compiled)
-def jaumann_rate(L, S, mu, dSdt):
-    """dS/dt = 2 mu (d - tr(d)/3 I) + W S - S W with d = (L + L^T)/2, W = (L - L^T)/2, L = grad v (Libersky et
-    al. 1993; docs/physics.md §4), for one particle. (W S - S W)_ab = sum_c W_ac S_cb - S_ac W_cb; W_aa = 0 drops
-    the c = a and c = b terms. dS/dt is symmetric: the upper triangle is computed and mirrored."""
-    n = L.shape[0]
-    tr3 = 0.0
-    for a in range(n):
-        tr3 += L[a, a]
-    tr3 /= 3.0
-    mu2 = 2.0 * mu
-    for a in range(n):
-        for b in range(a, n):
-            d = 0.5 * (L[a, b] + L[b, a])
-            r = mu2 * (d - tr3) if a == b else mu2 * d
-            for c in range(n):
-                if c != a:
-                    r += 0.5 * (L[a, c] - L[c, a]) * S[c, b]
-                if c != b:
-                    r -= S[a, c] * (0.5 * (L[c, b] - L[b, c]))
-            dSdt[a, b] = r
-            dSdt[b, a] = r
-
-
-def equivalent_strain_rate(L):
-    """sqrt(2/3 dev(d) : dev(d)), d = (L + L^T)/2; below 3D the out-of-plane diagonal of dev(d) is -tr(d)/3."""
-    n = L.shape[0]
-    tr3 = 0.0
-    for a in range(n):
-        tr3 += L[a, a]
-    tr3 /= 3.0
-    s = 0.0
-    for a in range(n):
-        for b in range(n):
-            d = 0.5 * (L[min(a, b), max(a, b)] + L[max(a, b), min(a, b)])
-            if a == b:
-                d -= tr3
-            s += d * d
-    for _ in range(3 - n):
-        s += tr3 * tr3
-    return math.sqrt(2.0 / 3.0 * s)
 
 
 def correct(ctx, damage: str) -> list[str]:
