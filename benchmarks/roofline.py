@@ -80,6 +80,7 @@ from numba import njit
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from step_phases import prepare  # noqa: E402  (the state step_phases.py times, set up the same way)
 
 INT_ARRAYS = {"nnb", "order", "start", "mat", "cell_of", "ncell"}
 FLOP_KEYS = ("add", "mul", "fma", "div", "sqrt")
@@ -567,26 +568,6 @@ def peaks(reps: int = 7) -> dict:
 
 
 # ----------------------------------------------------------------------------------------------- the pass
-def prepare(case: str):
-    from core_bench import scenario
-    from sphcore.runner import setup
-    from sphcore.schema import Scenario
-
-    scene, dim, n = case.split(":")
-    sim = setup(Scenario.model_validate(scenario(scene, int(dim), float(n))))
-    sim.evaluate()
-    a = sim.arrays
-    if scene == "rings":  # as step_phases.py
-        x = a["x"]
-        a["v"][:, 0] += 20 * np.sin(2 * np.pi * x[:, 1] / 0.01)
-        a["v"][:, 1] += 20 * np.sin(2 * np.pi * x[:, 0] / 0.01)
-    else:
-        cs = float(np.median(a["cs"])) + (float(np.median(np.sqrt(a["mat_mu"][a["mat"]] / a["rho"]))) if "S" in a else 0.0)
-        a["v"][:] += 0.01 * cs * np.random.default_rng(1).standard_normal(a["v"].shape)
-    sim.advance(3, 1e9)
-    return sim
-
-
 def time_passes(calls: dict, rounds: int) -> dict:
     """Every call once per round, round after round (drifts of the machine's load hit all alike); the
     minimum over rounds of the process CPU time (and of the wall time)."""

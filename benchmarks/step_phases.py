@@ -23,6 +23,27 @@ import numpy as np
 from core_bench import scenario
 
 
+def prepare(case: str):
+    """The ``scene:dim:N`` case of core_bench.py, set up and perturbed (the rings by 20 m/s as in compare_pysph,
+    the others by 1 % of the wave speed), three steps in: the state every phase is timed on."""
+    from sphcore.runner import setup
+    from sphcore.schema import Scenario
+
+    scene, dim, n = case.split(":")
+    sim = setup(Scenario.model_validate(scenario(scene, int(dim), float(n))))
+    sim.evaluate()
+    a = sim.arrays
+    if scene == "rings":
+        x = a["x"]
+        a["v"][:, 0] += 20 * np.sin(2 * np.pi * x[:, 1] / 0.01)
+        a["v"][:, 1] += 20 * np.sin(2 * np.pi * x[:, 0] / 0.01)
+    else:
+        c = float(np.median(a["cs"])) + (float(np.median(np.sqrt(a["mat_mu"][a["mat"]] / a["rho"]))) if "S" in a else 0.0)
+        a["v"][:] += 0.01 * c * np.random.default_rng(1).standard_normal(a["v"].shape)
+    sim.advance(3, 1e9)
+    return sim
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("case")
@@ -32,21 +53,9 @@ def main() -> None:
     args = ap.parse_args()
 
     from sphcore.codegen import periodic_bounds
-    from sphcore.runner import setup
-    from sphcore.schema import Scenario
 
-    scene, dim, n = args.case.split(":")
-    sim = setup(Scenario.model_validate(scenario(scene, int(dim), float(n))))
-    sim.evaluate()
+    sim = prepare(args.case)
     a, m = sim.arrays, sim.mod
-    if scene == "rings":
-        x = a["x"]
-        a["v"][:, 0] += 20 * np.sin(2 * np.pi * x[:, 1] / 0.01)
-        a["v"][:, 1] += 20 * np.sin(2 * np.pi * x[:, 0] / 0.01)
-    else:
-        c = float(np.median(a["cs"])) + (float(np.median(np.sqrt(a["mat_mu"][a["mat"]] / a["rho"]))) if "S" in a else 0.0)
-        a["v"][:] += 0.01 * c * np.random.default_rng(1).standard_normal(a["v"].shape)
-    sim.advance(3, 1e9)
     st, mt, prm = sim.state_args(), sim.material_args(), a["prm"]
     hmax = float(a["h"].max())
 
