@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sphcore.physics.fracture import damage as dm
-from sphcore.physics.fracture.grady_kipp import GradyKipp
+from sphcore.physics.fracture.grady_kipp import GROWTH_LAW, GradyKipp
 
 K, MU, RHO = 26.7e9, 22.7e9, 2700.0
 
@@ -101,8 +101,8 @@ def test_local_strain_limits():
 
 def test_growth_laws_match_schema():
     names = typing.get_args(GradyKipp.model_fields["growth_law"].annotation)
-    assert sorted(dm.GROWTH_LAW) == sorted(names)
-    assert sorted(dm.GROWTH_LAW.values()) == [0, 1, 2]
+    assert sorted(GROWTH_LAW) == sorted(names)
+    assert sorted(GROWTH_LAW.values()) == [0, 1, 2]
     assert np.isnan(dm.damage_rate(1, 2, 1.0, 1.0, 3))  # no raise: a non-finite damage the guard names
 
 
@@ -149,7 +149,7 @@ def test_constant_tensile_strain_follows_analytic_growth(dim, law):
     rate = weight * c_g / support_radius
     cap = (n_active / n_flaws) ** (1.0 / dim)
     dt = cap / rate / 200.3
-    history, _ = integrate_constant_strain(row, n_flaws, strain, dim, dm.GROWTH_LAW[law], support_radius, dt, 400)
+    history, _ = integrate_constant_strain(row, n_flaws, strain, dim, GROWTH_LAW[law], support_radius, dt, 400)
     t = dt * np.arange(1, 401)
     np.testing.assert_allclose(history, np.minimum(rate * t, cap), rtol=1e-12)
     assert history[-1] ** dim == pytest.approx(n_active / n_flaws, rel=1e-12)

@@ -9,7 +9,6 @@ import pytest
 from scenarios import example, run
 
 from sphcore.analytic import cantilever_period, sod_l1_errors
-from sphcore.io import ResultReader
 from sphcore.references import observables, reference_error
 
 def test_sod_reference_error_is_recorded_by_the_runner_and_matches_a_fresh_measurement(tmp_path):

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 import sphcore.runner as runner
 from sphcore.cli import app
-from sphcore.physics.fracture import damage
+from sphcore.physics.fracture.grady_kipp import GROWTH_LAW
 from sphcore.io import ResultReader
 from sphcore.runner import RunControl, run_scenario
 from sphcore.schema import Scenario
@@ -145,7 +145,7 @@ def test_the_command_line_prints_it_in_words(tmp_path, zero_reference_density):
 
 def test_an_unknown_growth_law_is_a_damage_trip_not_an_exception(tmp_path, monkeypatch):
     """damage_rate returns NaN rather than raising (a worker thread would drop the exception): the guard names it."""
-    monkeypatch.setitem(damage.GROWTH_LAW, "benz_asphaug", 7)
+    monkeypatch.setitem(GROWTH_LAW, "benz_asphaug", 7)
     result = run_scenario(Scenario.model_validate(expanding_block()), tmp_path / "r.h5")
     diag = result.diagnostic
     assert result.status == "failed" and diag["quantity"] == "damage" and len(diag["particles"]) == 1, diag

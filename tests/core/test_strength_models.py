@@ -12,7 +12,7 @@ import pytest
 
 from sphcore.fields import von_mises as sqrt_3j2
 from sphcore.jit import compiled
-from sphcore.physics.strength import STRENGTH_MODELS, collins, johnson_cook, parameter_row, von_mises
+from sphcore.physics.strength import STRENGTH_MODELS, collins, johnson_cook, parameter_row
 from sphcore.schema.materials import LIBRARY
 
 from scenarios import example, run

@@ -11,7 +11,6 @@ docs/physics.md section 4.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 

@@ -32,7 +32,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from .codegen import MATERIAL_ARRAYS, P, periodic_bounds
+from .codegen import MATERIAL_ARRAYS, periodic_bounds
 from .physics.eos import EOS_KIND_ID
 from .fields import state_arrays
 from .kernels import KERNELS

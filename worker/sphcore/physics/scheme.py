@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from . import artificial_stress, boundaries, conservation, eos, fracture, viscosity, xsph
+from . import artificial_stress, boundaries, eos, fracture, viscosity, xsph
 from .strength import hooke
 from .strength import none as no_strength
 
@@ -40,7 +40,6 @@ class Ctx:
 
     # the plan's implementation of each slot
     eos = eos
-    conservation = conservation
 
     @property
     def strength(self):

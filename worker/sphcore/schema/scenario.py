@@ -24,7 +24,7 @@ from ..physics.strength import STRENGTH_MODELS
 from ..physics.viscosity import VISCOSITY_MODELS
 from ..physics.xsph import XSPH_MODELS
 from .materials import LIBRARY, preset
-from ..physics.params import Coord, Density, Length, Modulus, SpecificEnergy, Speed, Strict, Stress, Vector, Velocity
+from ..physics.params import Coord, Density, Length, SpecificEnergy, Speed, Strict, Stress, Vector, Velocity
 
 # ---------------------------------------------------------------------------------------------
 # EOS slot: one model per module of sphcore.physics.eos, the union built from its registry

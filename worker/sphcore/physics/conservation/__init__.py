@@ -4,7 +4,3 @@ energy (``momentum_energy``), and the velocity gradient the stress rate reads (`
 (every neighbour of i, ``ctx.symmetric`` False) and the symmetric pass (each pair once, the neighbour's share
 scattered to j).
 """
-
-from __future__ import annotations
-
-from . import continuity, momentum_energy, summation, velocity_gradient  # noqa: F401

@@ -24,8 +24,6 @@ import math
 
 from numba import njit
 
-from .grady_kipp import GROWTH_LAW  # noqa: F401  (the ids damage_rate dispatches on)
-
 #: local strain of a fully damaged particle under tension: above every threshold, still finite
 BROKEN_STRAIN = 1.0e300
 
@@ -165,7 +163,7 @@ def count_active(thresholds_row, n_flaws: int, strain: float) -> int:
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def damage_rate(n_active: int, n_flaws: int, crack_speed: float, support_radius: float, law: int) -> float:
-    """d(D^(1/dim))/dt for ``law`` in GROWTH_LAW (module docstring); 0 without active flaws."""
+    """d(D^(1/dim))/dt for ``law`` in grady_kipp.GROWTH_LAW (module docstring); 0 without active flaws."""
     if n_active <= 0:
         return 0.0
     growth = crack_speed / support_radius
