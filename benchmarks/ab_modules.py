@@ -35,26 +35,33 @@ for label, d in others:
     spec = importlib.util.spec_from_file_location("mod_" + label, files[-1]); mo = importlib.util.module_from_spec(spec); spec.loader.exec_module(mo)
     mods[label] = mo
 mods["current"] = sim.mod
-st, mt, prm = sim.state_args(), sim.material_args(), a["prm"]
-from sphcore.codegen import periodic_bounds
+from sphcore.codegen import GRID_ARRAYS, MATERIAL_ARRAYS, periodic_bounds, state_arrays
 hmax = float(a["h"].max())
-lo, size, nc = sim.mod.grid_for(a["x"], sim.mod.SUPPORT * hmax, *periodic_bounds(prm))
-g = tuple(sim.mod.build_cells(a["x"], lo, size, nc)) + (nc,)
-for m in mods.values():
-    m.particle_update(sim.t, *st, *mt, prm)
-    m.pair_pass(sim.t, *st, *mt, prm, *g); m.rhs(sim.t, *st, *mt, prm)
+lo, size, nc = sim.mod.grid_for(a["x"], sim.mod.SUPPORT * hmax, *periodic_bounds(a["prm"]))
+given = {"t": sim.t, **dict(zip(GRID_ARRAYS, tuple(sim.mod.build_cells(a["x"], lo, size, nc)) + (nc,)))}
+
+
+def arguments(m, name):
+    """By the module's PARAMETERS; a module generated before them takes (t, state, materials, prm[, grid])."""
+    names = m.PARAMETERS[name] if hasattr(m, "PARAMETERS") else (
+        ["t", *state_arrays(sim.plan), *MATERIAL_ARRAYS, "prm"] + (list(GRID_ARRAYS) if name == "pair_pass" else []))
+    return [given[k] if k in given else a[k] for k in names]
+
+
+calls = {k: {ph: (getattr(m, ph), arguments(m, ph)) for ph in ("particle_update", "pair_pass", "rhs")} for k, m in mods.items()}
+for c in calls.values():
+    for f, args in c.values():
+        f(*args)
 res = {k: {"pair_pass": [], "rhs": []} for k in mods}
 reps = max(1, int(2e5 / sim.n))
 for r in range(rounds):
-    for k, m in (list(mods.items()) if r % 2 == 0 else list(mods.items())[::-1]):  # alternate the order
-        c0 = time.process_time()
-        for _ in range(reps):
-            m.pair_pass(sim.t, *st, *mt, prm, *g)
-        res[k]["pair_pass"].append((time.process_time() - c0) / reps)
-        c0 = time.process_time()
-        for _ in range(reps):
-            m.rhs(sim.t, *st, *mt, prm)
-        res[k]["rhs"].append((time.process_time() - c0) / reps)
+    for k in (list(mods) if r % 2 == 0 else list(mods)[::-1]):  # alternate the order
+        for ph in ("pair_pass", "rhs"):
+            f, args = calls[k][ph]
+            c0 = time.process_time()
+            for _ in range(reps):
+                f(*args)
+            res[k][ph].append((time.process_time() - c0) / reps)
 pairs = int(a["nnb"].sum())
 out = {"case": case, "n": sim.n, "pairs": pairs, "load": os.getloadavg()[0]}
 for k in mods:

@@ -197,13 +197,12 @@ def measure(scene: str, dim: int, n: float, steps: int, phases: bool = True) -> 
 def _phases(sim, sc, reps: int) -> dict:
     import numpy as np
 
-    from sphcore.codegen import periodic_bounds
+    from sphcore.codegen import GRID_ARRAYS, periodic_bounds
     from sphcore.io import ResultWriter
     from sphcore.runner import SERIES, _snapshot_fields
 
     m, a = sim.mod, sim.arrays
-    st, mt, prm = sim.state_args(), sim.material_args(), a["prm"]
-    plo, phi = periodic_bounds(prm)
+    plo, phi = periodic_bounds(a["prm"])
     hmax = float(a["h"].max())
     out: dict[str, float] = {}
 
@@ -211,26 +210,29 @@ def _phases(sim, sc, reps: int) -> dict:
         lo, size, nc = m.grid_for(a["x"], m.SUPPORT * hmax, plo, phi)
         return tuple(m.build_cells(a["x"], lo, size, nc)) + (nc,)
 
-    g = grid()
-    out["neighbour_search"] = _phase_time("neighbour_search", grid, reps)
-    out["particle_update"] = _phase_time("particle_update", lambda: m.particle_update(sim.t, *st, *mt, prm), reps)
-    if hasattr(m, "first_pass"):
-        out["first_pass"] = _phase_time("first_pass", lambda: m.first_pass(*st, *mt, prm, *g), reps)
-    if hasattr(m, "correction_pass"):
-        out["correction_pass"] = _phase_time("correction_pass", lambda: m.correction_pass(*st, *mt, prm, *g), reps)
-    out["pair_pass"] = _phase_time("pair_pass", lambda: m.pair_pass(sim.t, *st, *mt, prm, *g), reps)
-    if hasattr(m, "stress_rate"):
-        out["stress_rate"] = _phase_time("stress_rate", lambda: m.stress_rate(*st, *mt), reps)
-    out["rhs"] = _phase_time("rhs", lambda: m.rhs(sim.t, *st, *mt, prm), reps)
-    out["time_step"] = _phase_time("time_step", lambda: m.time_step(*st, *mt, prm), reps)
-    m.save_start(*st, 0.0)
-    out["save_start"] = _phase_time("save_start", lambda: m.save_start(*st, 0.0), reps)  # c = 0: y stays
-    out["stage"] = _phase_time("stage", lambda: m.stage(*st, 0.0, 0.0), reps)  # y = y0: restores the saved state
-    wall = (a["wall_p"], a["wall_n"]) if sim.plan.walls else ()
-    out["correct"] = _phase_time("correct", lambda: m.correct(sim.t, False, *st, *mt, prm, *wall), reps)
+    g = dict(zip(GRID_ARRAYS, grid()))
     row = np.zeros(a["hist"].shape[1])
-    out["record"] = _phase_time("record", lambda: m.record(row, sim.t, 1e-9, *st, prm), reps)
-    out["guard"] = _phase_time("guard", lambda: m.guard(*st, prm), reps)
+
+    def phase(name, **given):
+        f, args = getattr(m, name), sim.arguments(name, t=sim.t, **g, **given)
+        return lambda: f(*args)
+
+    out["neighbour_search"] = _phase_time("neighbour_search", grid, reps)
+    out["particle_update"] = _phase_time("particle_update", phase("particle_update"), reps)
+    for name in ("first_pass", "correction_pass"):
+        if hasattr(m, name):
+            out[name] = _phase_time(name, phase(name), reps)
+    out["pair_pass"] = _phase_time("pair_pass", phase("pair_pass"), reps)
+    if hasattr(m, "stress_rate"):
+        out["stress_rate"] = _phase_time("stress_rate", phase("stress_rate"), reps)
+    out["rhs"] = _phase_time("rhs", phase("rhs"), reps)
+    out["time_step"] = _phase_time("time_step", phase("time_step"), reps)
+    phase("save_start", c_start=0.0)()
+    out["save_start"] = _phase_time("save_start", phase("save_start", c_start=0.0), reps)  # c = 0: y stays
+    out["stage"] = _phase_time("stage", phase("stage", c_start=0.0, c_new=0.0), reps)  # y = y0: restores the saved state
+    out["correct"] = _phase_time("correct", phase("correct", final=False), reps)
+    out["record"] = _phase_time("record", phase("record", row=row, dt=1e-9), reps)
+    out["guard"] = _phase_time("guard", phase("guard"), reps)
     for d in (out, CPU_PHASES):
         d["step_sum"] = (2 * d["rhs"] + d["time_step"] + d["save_start"] + d["stage"] + 2 * d["correct"]
                          + d["record"] + d["guard"])

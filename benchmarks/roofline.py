@@ -594,37 +594,36 @@ def measure_case(case: str, rounds: int, variants: list[str]) -> dict:
     sim = prepare(case)
     a, m = sim.arrays, sim.mod
     src = codegen.generate(sim.plan)
-    st, mt, prm = sim.state_args(), sim.material_args(), a["prm"]
     hmax = float(a["h"].max())
 
     def grid(x):
-        lo, size, nc = m.grid_for(x, m.SUPPORT * hmax, *codegen.periodic_bounds(prm))
-        return tuple(m.build_cells(x, lo, size, nc)) + (nc,)
+        lo, size, nc = m.grid_for(x, m.SUPPORT * hmax, *codegen.periodic_bounds(a["prm"]))
+        return dict(zip(codegen.GRID_ARRAYS, tuple(m.build_cells(x, lo, size, nc)) + (nc,)))
 
     g = grid(a["x"])
+    args = sim.arguments("pair_pass", **g)
     out: dict = {"particles": int(sim.n), "symmetric": bool(codegen.symmetric_pairs(sim.plan)),
                  "counts": count_pair_pass(src), "variants": {}}
-    order = g[1]
+    order = g["order"]
     out["order_identity_fraction"] = round(float(np.mean(order == np.arange(order.size))), 4)
     fs = {name: (m.pair_pass if name == "base" else compile_variant(m, src, name)) for name in variants}
     execs = {}
     for name in ("base", "allin"):
-        fs[name](sim.t, *st, *mt, prm, *g)
+        fs[name](*args)
         execs[name] = int(a["nnb"].sum()) // 2  # nnb[i] and nnb[j] each += 1 per execution
     # shuffled: the base pass on a random memory order of the particles (every per-particle array permuted)
     n = sim.n
     perm = np.random.default_rng(0).permutation(n)
-    st2 = tuple(np.ascontiguousarray(v[perm]) if isinstance(v, np.ndarray) and v.shape[:1] == (n,) else v for v in st)
-    xi = [k for k, v in enumerate(st) if v is a["x"]][0]
-    g2 = grid(st2[xi])
-    calls = {name: (lambda f=f: f(sim.t, *st, *mt, prm, *g)) for name, f in fs.items()}
-    calls["shuffled"] = lambda: m.pair_pass(sim.t, *st2, *mt, prm, *g2)
+    shuffled = {k: np.ascontiguousarray(v[perm]) for k, v in a.items() if k in codegen.state_arrays(sim.plan) and v.shape[:1] == (n,)}
+    args2 = sim.arguments("pair_pass", **shuffled, **grid(shuffled["x"]))
+    calls = {name: (lambda f=f: f(*args)) for name, f in fs.items()}
+    calls["shuffled"] = lambda: m.pair_pass(*args2)
     out["variants"] = time_passes(calls, rounds)
     for name, r in out["variants"].items():
         if name in execs:
             r["executions"] = execs[name]
         print(f"  {case} {name:10s} {r['cpu_ms_min']:9.2f} ms cpu {r['wall_ms_min']:9.2f} ms wall", flush=True)
-    m.pair_pass(sim.t, *st, *mt, prm, *g)  # the state's own rates back
+    m.pair_pass(*args)  # the state's own rates back
     return out
 
 

@@ -52,42 +52,46 @@ def main() -> None:
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu")
     args = ap.parse_args()
 
-    from sphcore.codegen import periodic_bounds
+    from sphcore.codegen import GRID_ARRAYS, periodic_bounds
 
     sim = prepare(args.case)
     a, m = sim.arrays, sim.mod
-    st, mt, prm = sim.state_args(), sim.material_args(), a["prm"]
     hmax = float(a["h"].max())
 
     def grid():
-        lo, size, nc = m.grid_for(a["x"], m.SUPPORT * hmax, *periodic_bounds(prm))
+        lo, size, nc = m.grid_for(a["x"], m.SUPPORT * hmax, *periodic_bounds(a["prm"]))
         return tuple(m.build_cells(a["x"], lo, size, nc)) + (nc,)
 
-    g = grid()
+    g = dict(zip(GRID_ARRAYS, grid()))
     row = np.zeros(a["hist"].shape[1])
+
+    def phase(name, **given):
+        f, args = getattr(m, name), sim.arguments(name, t=sim.t, **g, **given)
+        return lambda: f(*args)
+
     phases = {
         "grid": grid,
-        "particle_update": lambda: m.particle_update(sim.t, *st, *mt, prm),
-        "pair_pass": lambda: m.pair_pass(sim.t, *st, *mt, prm, *g),
-        "rhs": lambda: m.rhs(sim.t, *st, *mt, prm),
-        **({"stress_rate": lambda: m.stress_rate(*st, *mt)} if hasattr(m, "stress_rate") else {}),
-        "time_step": lambda: m.time_step(*st, *mt, prm),
-        "save_start": lambda: m.save_start(*st, 0.0),  # c = 0: the state stays
-        "stage": lambda: m.stage(*st, 0.0, 0.0),  # y = y0: restores the saved state
-        "record": lambda: m.record(row, sim.t, 1e-9, *st, prm),
-        "guard": lambda: m.guard(*st, prm),
+        "particle_update": phase("particle_update"),
+        "pair_pass": phase("pair_pass"),
+        "rhs": phase("rhs"),
+        **({"stress_rate": phase("stress_rate")} if hasattr(m, "stress_rate") else {}),
+        "time_step": phase("time_step"),
+        "save_start": phase("save_start", c_start=0.0),  # c = 0: the state stays
+        "stage": phase("stage", c_start=0.0, c_new=0.0),  # y = y0: restores the saved state
+        "record": phase("record", row=row, dt=1e-9),
+        "guard": phase("guard"),
         "step": lambda: sim.advance(1, 1e9),
     }
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
     times: dict[str, list[float]] = {k: [] for k in phases}
-    m.save_start(*st, 0.0)
+    phases["save_start"]()
     for _ in range(args.rounds):
         for k, f in phases.items():
             t0 = clock()
             f()
             times[k].append(clock() - t0)
             if k == "step":
-                m.save_start(*st, 0.0)
+                phases["save_start"]()
     pick = min if args.stat == "min" else statistics.median
     ms = {k: pick(v) * 1e3 for k, v in times.items()}
     pairs = int(a["nnb"].sum())

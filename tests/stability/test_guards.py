@@ -82,7 +82,7 @@ def test_generated_guard_names_quantity_and_particle(code, array, value):
         target[k, 0] = value
     else:
         target[k, 0, 1] = value
-    got, bad = sim.mod.guard(*sim.state_args(), a["prm"])
+    got, bad = sim.call("guard")
     assert (got, bad) == (code, k), (TRIPS.get(got), bad, k)
     assert runner._diagnostic(sim, got, bad)["particles"] == [int(sim.pid[k])]
 

@@ -22,6 +22,7 @@ Equations (see docs/physics.md for sources):
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import importlib.util
@@ -187,6 +188,8 @@ class _Src:
         return "\n".join(self.lines) + "\n"
 
 
+# the cell grid (sphcore.neighbours.build_cells and its cell count), as the pair passes take it
+GRID_ARRAYS = ("start", "order", "cell_of", "ncell")
 MATERIAL_ARRAYS = ["mat_eos_kind", "mat_eos", "mat_mu", "mat_strength_kind", "mat_strength", "mat_K", "mat_law", "mat_cg", "mat_dmgS"]
 
 
@@ -317,7 +320,7 @@ def generate(plan: Plan) -> str:
             s(line)
         s.dedent(depth + 1)
 
-    grid_args = "start, order, cell_of, ncell"
+    grid_args = ", ".join(GRID_ARRAYS)
 
     # ---------------- optional first pass: summation density, Balsara switch -------------------
     first_pass = plan.density == "summation" or plan.balsara
@@ -786,7 +789,45 @@ def generate(plan: Plan) -> str:
     s("    \"\"\"One right-hand-side evaluation (initial diagnostics and tests).\"\"\"")
     s(f"    rhs(t, {state_args}, {mat_args}, prm)")
     s(f"    return time_step({state_args}, {mat_args}, prm)")
-    return s.text()
+    return with_used_parameters(s.text(), keep=("advance", "evaluate"))
+
+
+def with_used_parameters(src: str, keep: tuple[str, ...]) -> str:
+    """The module with each function's unused parameters dropped, with the matching positional arguments at its calls
+    in the module, to a fixed point (a function that only passed an array on loses it too), and ``PARAMETERS``, each
+    function's parameter names, appended. The skeletons are written over the whole state; a kernel that is handed
+    only what it reads or writes types faster (Numba spends about 0.3 s a function on 50 unused arrays, 15-25 % of
+    a plan's compile) and shows what it touches. ``keep``: the entry points, whose order ``argument_names`` fixes."""
+    while True:
+        tree = ast.parse(src)
+        funcs = [f for f in tree.body if isinstance(f, ast.FunctionDef)]
+        drop = {}
+        for f in funcs:
+            used = {n.id for n in ast.walk(f) if isinstance(n, ast.Name)}
+            gone = {k for k, a in enumerate(f.args.args) if a.arg not in used}
+            if gone and f.name not in keep:
+                drop[f.name] = gone
+        if not drop:
+            break
+        starts = [0]
+        for line in src.splitlines(keepends=True):
+            starts.append(starts[-1] + len(line))
+        begin = lambda node: starts[node.lineno - 1] + node.col_offset  # noqa: E731
+        end = lambda node: starts[node.end_lineno - 1] + node.end_col_offset  # noqa: E731
+        edits = []
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef) and node.name in drop:
+                gone, args, names = drop[node.name], node.args.args, [a.arg for a in node.args.args]
+            elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in drop:
+                assert not node.keywords and not any(isinstance(a, ast.Starred) for a in node.args), ast.unparse(node)
+                gone, args, names = drop[node.func.id], node.args, [src[begin(a):end(a)] for a in node.args]
+            else:
+                continue
+            edits.append((begin(args[0]), end(args[-1]), ", ".join(n for k, n in enumerate(names) if k not in gone)))
+        for a, b, text in sorted(edits, reverse=True):
+            src = src[:a] + text + src[b:]
+    table = "".join(f"    {f.name!r}: {tuple(a.arg for a in f.args.args)!r},\n" for f in funcs)
+    return src + "\n# each function's parameters, for callers outside the module (Simulation.call)\nPARAMETERS = {\n" + table + "}\n"
 
 
 def _emit_leapfrog_stages(s: _Src, state_args: str, evolved: list, components) -> None:

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import __version__
 from . import fields as registry
-from .codegen import (H, HISTORY, MATERIAL_ARRAYS, PRM, TRIPS, P, periodic_bounds, argument_names, has_boundaries, history_columns,
+from .codegen import (H, HISTORY, PRM, TRIPS, P, periodic_bounds, argument_names, has_boundaries, history_columns,
                       load_plan_module, plan_lock)
 from .physics.eos import EOS_KIND_ID, N_PARAMS as N_EOS_PARAMS, parameter_row as eos_row
 from .physics.fracture import FRACTURE_MODELS
@@ -144,11 +144,13 @@ class Simulation:
     def args(self) -> list:
         return [self.arrays[k] for k in argument_names(self.plan)]
 
-    def state_args(self) -> list:
-        return [self.arrays[k] for k in registry.state_arrays(self.plan)]
+    def arguments(self, name: str, **given) -> list:
+        """The arguments of the plan's generated function ``name``: the arrays it takes (the module's PARAMETERS, each
+        kernel only what it reads or writes), by name, with ``given`` for its scalars, grid arrays or replacements."""
+        return [given[k] if k in given else self.arrays[k] for k in self.mod.PARAMETERS[name]]
 
-    def material_args(self) -> list:
-        return [self.arrays[k] for k in MATERIAL_ARRAYS]
+    def call(self, name: str, **given):
+        return getattr(self.mod, name)(*self.arguments(name, **given))
 
     def evaluate(self) -> float:
         """The right-hand side at the current state (fills p, cs, derivatives); returns dt.
@@ -156,7 +158,7 @@ class Simulation:
         With variable h the continuity's grad-h term reads the neighbours' dh/dt of the previous evaluation
         (sphcore.physics.conservation.continuity); on a fresh state a first evaluation provides them."""
         self.rates_current = True
-        args = (self.t, *self.state_args(), *self.material_args(), self.arrays["prm"])
+        args = self.arguments("evaluate", t=self.t)
         try:
             if self.plan.variable_h and not self.lagged_dhdt_ready:
                 self.mod.evaluate(*args)
@@ -441,7 +443,7 @@ def time_step_criteria(sim: Simulation) -> np.ndarray:
     vote: Courant with the AV signal, force, density change, damage growth; physics.md §8), without dt_max.
     A NaN criterion (a non-finite state) is -inf, so that it is the smallest."""
     out = np.empty(sim.n)
-    sim.mod.time_step_votes(out, *sim.state_args(), *sim.material_args(), sim.arrays["prm"])
+    sim.call("time_step_votes", out=out)
     return np.where(np.isnan(out), -np.inf, out)
 
 
@@ -464,7 +466,7 @@ def _series_rows(hist: np.ndarray, wall_per_step: float) -> dict[str, np.ndarray
 
 def _initial_row(sim: Simulation) -> np.ndarray:
     row = np.zeros(len(history_columns(sim.plan)))
-    sim.mod.record(row, sim.t, 0.0, *sim.state_args(), sim.arrays["prm"])
+    sim.call("record", row=row, t=sim.t, dt=0.0)
     if "bacc" in sim.arrays:
         row[len(HISTORY):] = sim.arrays["bacc"]
     return row

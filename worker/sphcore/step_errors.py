@@ -32,7 +32,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from .codegen import MATERIAL_ARRAYS, periodic_bounds
+from .codegen import GRID_ARRAYS, periodic_bounds
 from .physics.eos import EOS_KIND_ID
 from .fields import state_arrays
 from .kernels import KERNELS
@@ -116,36 +116,34 @@ def _first_raising_particle(sim, call) -> int:
 def _probe_phases(sim) -> tuple[str | None, int]:
     """(phase, particle) of the first phase that raises at the current state; particle -1 for passes over pairs."""
     mod, plan, a = sim.mod, sim.plan, sim.arrays
-    prm = a["prm"]
-    state = [a[k] for k in state_arrays(plan)]
-    mats = [a[k] for k in MATERIAL_ARRAYS]
-    walls = [a["wall_p"], a["wall_n"]] if plan.walls else []
-    t = sim.t
-
-    def rows(lo, hi):
-        return [s[lo:hi] for s in state]
-
-    grid: list = []
+    state = state_arrays(plan)
+    grid: dict = {}
 
     def build_grid():
         hmax = float(a["h"].max())
-        lo, size, ncell = mod.grid_for(a["x"], mod.SUPPORT * hmax, *periodic_bounds(prm))
-        grid[:] = mod.build_cells(a["x"], lo, size, ncell) + (ncell,)
+        lo, size, ncell = mod.grid_for(a["x"], mod.SUPPORT * hmax, *periodic_bounds(a["prm"]))
+        grid.update(zip(GRID_ARRAYS, mod.build_cells(a["x"], lo, size, ncell) + (ncell,)))
+
+    def whole(name):
+        return lambda: getattr(mod, name)(*sim.arguments(name, t=sim.t, final=False, **grid))
+
+    def rows(name):  # the phase on particles lo..hi: every state array's rows
+        return lambda lo, hi: getattr(mod, name)(*sim.arguments(name, t=sim.t, final=False, **{k: a[k][lo:hi] for k in state}))
 
     if _raises(build_grid) is not None:
         return "neighbour_grid", -1
     # in the order of the step: (phase, call, whether it runs per particle rows or over the whole state)
     phases = []
     if hasattr(mod, "first_pass"):
-        phases.append(("first_pass", lambda: mod.first_pass(*state, *mats, prm, *grid), False))
-    phases.append(("particle_update", lambda lo, hi: mod.particle_update(t, *rows(lo, hi), *mats, prm), True))
+        phases.append(("first_pass", whole("first_pass"), False))
+    phases.append(("particle_update", rows("particle_update"), True))
     if hasattr(mod, "correction_pass"):
-        phases.append(("correction_pass", lambda: mod.correction_pass(*state, *mats, prm, *grid), False))
-    phases.append(("pair_pass", lambda: mod.pair_pass(t, *state, *mats, prm, *grid), False))
+        phases.append(("correction_pass", whole("correction_pass"), False))
+    phases.append(("pair_pass", whole("pair_pass"), False))
     if hasattr(mod, "stress_rate"):
-        phases.append(("stress_rate", lambda lo, hi: mod.stress_rate(*rows(lo, hi), *mats), True))
-    phases.append(("time_step", lambda lo, hi: mod.time_step(*rows(lo, hi), *mats, prm), True))
-    phases.append(("correct", lambda lo, hi: mod.correct(t, False, *rows(lo, hi), *mats, prm, *walls), True))
+        phases.append(("stress_rate", rows("stress_rate"), True))
+    phases.append(("time_step", rows("time_step"), True))
+    phases.append(("correct", rows("correct"), True))
     for name, call, per_particle in phases:
         if per_particle:
             i = _first_raising_particle(sim, call)
