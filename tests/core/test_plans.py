@@ -20,8 +20,10 @@ from sphcore.schema import resolve_plan
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _python(code: str, cache_dir: Path) -> dict:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir), NUMBA_NUM_THREADS="1")
+def _python(code: str, cache_dir: Path | None = None) -> dict:
+    """Run ``code`` in a fresh process (with ``cache_dir`` as its Numba cache, else the tests' own) and read the JSON
+    line it prints last."""
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", **({"NUMBA_CACHE_DIR": str(cache_dir)} if cache_dir else {}))
     out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -44,7 +46,8 @@ def test_fluid_scene_allocates_no_strength_arrays():
 
 
 def test_fluid_run_never_compiles_strength_or_fracture(tmp_path):
-    """In a fresh process a fluid run leaves the strength/fracture helpers uncompiled."""
+    """In a fresh process a fluid run leaves the strength/fracture helpers uncompiled (compiling its plan or loading
+    it from the cache)."""
     res = _python(
         f"""
         import json
@@ -58,34 +61,9 @@ def test_fluid_run_never_compiles_strength_or_fracture(tmp_path):
         print(json.dumps({{"status": r.status,
             "damage": sum(len(getattr(damage, n).signatures) for n in ("count_active", "damage_rate", "damage_cap", "crack_speed", "damaged_pressure", "max_principal_stress_1d", "max_principal_stress_2d", "max_principal_stress_3d")),
             "tensors": sum(len(getattr(tensors, n).signatures) for n in ("principal_2", "principal_frame_3"))}}))
-        """,
-        tmp_path / "cache",
+        """
     )
     assert res == {"status": "succeeded", "damage": 0, "tensors": 0}
-
-
-def test_second_process_loads_the_plan_from_cache(tmp_path):
-    """The first process compiles the plan; a second one gets every function from Numba's cache."""
-    code = f"""
-        import json, time
-        from pathlib import Path
-        from sphcore.runner import run_scenario
-        from sphcore.schema import Scenario
-        sc = Scenario.model_validate(json.loads(Path({str(EXAMPLES / 'sod_shock_tube.json')!r}).read_text()))
-        r = run_scenario(sc, {str(tmp_path)!r} + '/' + str(time.time_ns()) + '.h5')
-        from sphcore.codegen import load_plan_module
-        from sphcore.schema import resolve_plan
-        mod = load_plan_module(resolve_plan(sc))
-        print(json.dumps({{"compile": r.cost["compile_seconds"],
-            "misses": sum(sum(f.stats.cache_misses.values()) for f in (mod.advance, mod.evaluate, mod.record)),
-            "hits": sum(sum(f.stats.cache_hits.values()) for f in (mod.advance, mod.evaluate, mod.record))}}))
-        """
-    cache = tmp_path / "cache"
-    first = _python(code, cache)
-    second = _python(code, cache)
-    assert first["misses"] > 0 and first["hits"] == 0
-    assert second["misses"] == 0 and second["hits"] >= 3
-    assert second["compile"] < 0.25 * first["compile"]
 
 
 def test_strength_path_with_negligible_shear_matches_fluid_path():
@@ -134,11 +112,12 @@ def test_step_estimate_close_to_the_run(tmp_path, name):
     assert 0.8 < est / res.steps < 1.6, (est, res.steps)
 
 
-def test_a_second_process_waits_for_the_plan_lock(tmp_path):
+def test_a_process_waits_for_the_plan_lock_compiles_and_the_next_loads_from_the_cache(tmp_path):
     """Compiling a plan holds its inter-process lock (codegen.plan_lock): two workers starting one new plan
     together must not both write Numba's cache (a torn cache entry segfaults later loads; numba#4807).
     While this process holds the lock a child's run does not even write the plan's module (which takes
-    milliseconds after its imports); released, it finishes."""
+    milliseconds after its imports); released, it compiles the plan, and a second process gets every function
+    from Numba's cache."""
     import time
 
     from filelock import FileLock
@@ -150,14 +129,19 @@ def test_a_second_process_waits_for_the_plan_lock(tmp_path):
     lock_path = cache / "sphlab_plans" / f"{module_name(resolve_plan(sc))}.lock"
     lock_path.parent.mkdir(parents=True)
     code = f"""
-        import json
+        import json, time
         from pathlib import Path
         from sphcore.runner import run_scenario
         from sphcore.schema import Scenario
         sc = Scenario.model_validate(json.loads(Path({str(EXAMPLES / 'sod_shock_tube.json')!r}).read_text()))
         print("started", flush=True)
-        r = run_scenario(sc, {str(tmp_path / 'sod.h5')!r})
-        print(r.status, flush=True)
+        r = run_scenario(sc, {str(tmp_path)!r} + '/' + str(time.time_ns()) + '.h5')
+        from sphcore.codegen import load_plan_module
+        from sphcore.schema import resolve_plan
+        mod = load_plan_module(resolve_plan(sc))
+        print(json.dumps({{"status": r.status, "compile": r.cost["compile_seconds"],
+            "misses": sum(sum(f.stats.cache_misses.values()) for f in (mod.advance, mod.evaluate, mod.record)),
+            "hits": sum(sum(f.stats.cache_hits.values()) for f in (mod.advance, mod.evaluate, mod.record))}}))
         """
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1")
     with FileLock(lock_path):
@@ -167,7 +151,12 @@ def test_a_second_process_waits_for_the_plan_lock(tmp_path):
         assert child.poll() is None
         assert not lock_path.with_suffix(".py").exists()  # blocked on the lock before writing the module
     out, _ = child.communicate(timeout=600)
-    assert child.returncode == 0 and out.strip().splitlines()[-1] == "succeeded"
+    assert child.returncode == 0, out
+    first = json.loads(out.strip().splitlines()[-1])
+    assert first["status"] == "succeeded" and first["misses"] > 0 and first["hits"] == 0
+    second = _python(code, cache)
+    assert second["misses"] == 0 and second["hits"] >= 3
+    assert second["compile"] < 0.25 * first["compile"]
 
 
 def test_setup_runs_the_plan_it_is_given_without_resolving_again(monkeypatch):
