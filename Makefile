@@ -33,11 +33,18 @@ browser:
 run: venv frontend
 	$(BIN)/python -m sphapi.launcher
 
-# the solver tests run on both cores (one Numba thread each); the service and browser tests start
-# their own servers and run after them
+# the solver tests (on both cores, one Numba thread each) and the service and browser tests (which start their own
+# servers and wait on them much of the time) run side by side. The solver tests run in their own session whose
+# scheduler autogroup is at nice 19, so that the browser (its own autogroup) and the servers get a core whenever
+# their frame-rate and latency checks need one; the solver tests' log follows the service tests'.
 test: venv frontend browser
-	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=15 tests/core tests/stability
-	$(BIN)/python -m pytest -q --durations=15 tests/service tests/frontend
+	@mkdir -p test-artifacts; \
+	setsid -w sh -c 'echo 19 > /proc/self/autogroup 2>/dev/null; exec nice -n 19 env NUMBA_NUM_THREADS=1 \
+	  $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=15 tests/core tests/stability' \
+	  > test-artifacts/solver-tests.log 2>&1 & solver=$$!; \
+	$(BIN)/python -m pytest -q --durations=15 tests/service tests/frontend; service=$$?; \
+	wait $$solver; status=$$?; echo "== solver and stability tests (tests/core tests/stability)"; \
+	cat test-artifacts/solver-tests.log; exit $$(( service != 0 || status != 0 ))
 
 test-core: venv
 	$(BIN)/python -m pytest -q tests/core
