@@ -35,10 +35,8 @@ for label, d in others:
     spec = importlib.util.spec_from_file_location("mod_" + label, files[-1]); mo = importlib.util.module_from_spec(spec); spec.loader.exec_module(mo)
     mods[label] = mo
 mods["current"] = sim.mod
-from sphcore.codegen import GRID_ARRAYS, MATERIAL_ARRAYS, periodic_bounds, state_arrays
-hmax = float(a["h"].max())
-lo, size, nc = sim.mod.grid_for(a["x"], sim.mod.SUPPORT * hmax, *periodic_bounds(a["prm"]))
-given = {"t": sim.t, **dict(zip(GRID_ARRAYS, tuple(sim.mod.build_cells(a["x"], lo, size, nc)) + (nc,)))}
+from sphcore.codegen import GRID_ARRAYS, MATERIAL_ARRAYS, state_arrays
+given = {"t": sim.t, **sim.cell_grid()}
 
 
 def arguments(m, name):

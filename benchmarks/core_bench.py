@@ -197,27 +197,18 @@ def measure(scene: str, dim: int, n: float, steps: int, phases: bool = True) -> 
 def _phases(sim, sc, reps: int) -> dict:
     import numpy as np
 
-    from sphcore.codegen import GRID_ARRAYS, periodic_bounds
     from sphcore.io import ResultWriter
     from sphcore.runner import SERIES, _snapshot_fields
 
     m, a = sim.mod, sim.arrays
-    plo, phi = periodic_bounds(a["prm"])
-    hmax = float(a["h"].max())
     out: dict[str, float] = {}
-
-    def grid():
-        lo, size, nc = m.grid_for(a["x"], m.SUPPORT * hmax, plo, phi)
-        return tuple(m.build_cells(a["x"], lo, size, nc)) + (nc,)
-
-    g = dict(zip(GRID_ARRAYS, grid()))
+    g = sim.cell_grid()
     row = np.zeros(a["hist"].shape[1])
 
     def phase(name, **given):
-        f, args = getattr(m, name), sim.arguments(name, t=sim.t, **g, **given)
-        return lambda: f(*args)
+        return sim.bind(name, t=sim.t, **g, **given)
 
-    out["neighbour_search"] = _phase_time("neighbour_search", grid, reps)
+    out["neighbour_search"] = _phase_time("neighbour_search", sim.cell_grid, reps)
     out["particle_update"] = _phase_time("particle_update", phase("particle_update"), reps)
     for name in ("first_pass", "correction_pass"):
         if hasattr(m, name):

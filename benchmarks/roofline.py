@@ -594,13 +594,7 @@ def measure_case(case: str, rounds: int, variants: list[str]) -> dict:
     sim = prepare(case)
     a, m = sim.arrays, sim.mod
     src = codegen.generate(sim.plan)
-    hmax = float(a["h"].max())
-
-    def grid(x):
-        lo, size, nc = m.grid_for(x, m.SUPPORT * hmax, *codegen.periodic_bounds(a["prm"]))
-        return dict(zip(codegen.GRID_ARRAYS, tuple(m.build_cells(x, lo, size, nc)) + (nc,)))
-
-    g = grid(a["x"])
+    g = sim.cell_grid()
     args = sim.arguments("pair_pass", **g)
     out: dict = {"particles": int(sim.n), "symmetric": bool(codegen.symmetric_pairs(sim.plan)),
                  "counts": count_pair_pass(src), "variants": {}}
@@ -615,7 +609,7 @@ def measure_case(case: str, rounds: int, variants: list[str]) -> dict:
     n = sim.n
     perm = np.random.default_rng(0).permutation(n)
     shuffled = {k: np.ascontiguousarray(v[perm]) for k, v in a.items() if k in codegen.state_arrays(sim.plan) and v.shape[:1] == (n,)}
-    args2 = sim.arguments("pair_pass", **shuffled, **grid(shuffled["x"]))
+    args2 = sim.arguments("pair_pass", **shuffled, **sim.cell_grid(shuffled["x"]))
     calls = {name: (lambda f=f: f(*args)) for name, f in fs.items()}
     calls["shuffled"] = lambda: m.pair_pass(*args2)
     out["variants"] = time_passes(calls, rounds)

@@ -52,25 +52,17 @@ def main() -> None:
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu")
     args = ap.parse_args()
 
-    from sphcore.codegen import GRID_ARRAYS, periodic_bounds
 
     sim = prepare(args.case)
     a, m = sim.arrays, sim.mod
-    hmax = float(a["h"].max())
-
-    def grid():
-        lo, size, nc = m.grid_for(a["x"], m.SUPPORT * hmax, *periodic_bounds(a["prm"]))
-        return tuple(m.build_cells(a["x"], lo, size, nc)) + (nc,)
-
-    g = dict(zip(GRID_ARRAYS, grid()))
+    g = sim.cell_grid()
     row = np.zeros(a["hist"].shape[1])
 
     def phase(name, **given):
-        f, args = getattr(m, name), sim.arguments(name, t=sim.t, **g, **given)
-        return lambda: f(*args)
+        return sim.bind(name, t=sim.t, **g, **given)
 
     phases = {
-        "grid": grid,
+        "grid": sim.cell_grid,
         "particle_update": phase("particle_update"),
         "pair_pass": phase("pair_pass"),
         "rhs": phase("rhs"),

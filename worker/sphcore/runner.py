@@ -22,7 +22,7 @@ import numpy as np
 
 from . import __version__
 from . import fields as registry
-from .codegen import (H, HISTORY, PRM, TRIPS, P, periodic_bounds, argument_names, has_boundaries, history_columns,
+from .codegen import (H, HISTORY, PRM, TRIPS, P, periodic_bounds, GRID_ARRAYS, has_boundaries, history_columns,
                       load_plan_module, plan_lock)
 from .physics.eos import EOS_KIND_ID, N_PARAMS as N_EOS_PARAMS, parameter_row as eos_row
 from .physics.fracture import FRACTURE_MODELS
@@ -141,16 +141,28 @@ class Simulation:
     def n(self) -> int:
         return len(self.pid)
 
-    def args(self) -> list:
-        return [self.arrays[k] for k in argument_names(self.plan)]
-
     def arguments(self, name: str, **given) -> list:
         """The arguments of the plan's generated function ``name``: the arrays it takes (the module's PARAMETERS, each
         kernel only what it reads or writes), by name, with ``given`` for its scalars, grid arrays or replacements."""
         return [given[k] if k in given else self.arrays[k] for k in self.mod.PARAMETERS[name]]
 
+    def bind(self, name: str, **given) -> Callable[[], Any]:
+        """``name`` with its arguments resolved now, to call repeatedly (timing loops, probes)."""
+        f, args = getattr(self.mod, name), self.arguments(name, **given)
+        return lambda: f(*args)
+
     def call(self, name: str, **given):
-        return getattr(self.mod, name)(*self.arguments(name, **given))
+        return self.bind(name, **given)()
+
+    def cell_grid(self, x: np.ndarray | None = None) -> dict[str, Any]:
+        """The cell grid of positions ``x`` (the state's by default) as the generated ``rhs`` builds it for the
+        pair passes, by GRID_ARRAYS name."""
+        from .neighbours import build_cells, grid_for
+
+        x = self.arrays["x"] if x is None else x
+        hmax = float(self.arrays["h"].max())
+        lo, size, ncell = grid_for(x, KERNELS[self.plan.kernel].support * hmax, *periodic_bounds(self.arrays["prm"]))
+        return dict(zip(GRID_ARRAYS, build_cells(x, lo, size, ncell) + (ncell,)))
 
     def evaluate(self) -> float:
         """The right-hand side at the current state (fills p, cs, derivatives); returns dt.
@@ -188,7 +200,7 @@ class Simulation:
             self.arrays["hist"] = self.hist
         self.hist[:, H["time"]] = np.nan  # rows of completed steps get their time: counted if the step raises
         try:
-            steps, t, code, bad = self.mod.advance(max_steps, self.t, t_stop, *self.args())
+            steps, t, code, bad = self.call("advance", max_steps=max_steps, t=self.t, t_stop=t_stop)
         except Exception as exc:  # raised inside the compiled step: keep the steps completed before it
             finite = np.isfinite(self.hist[:max_steps, H["time"]])
             done = len(finite) if finite.all() else int(finite.argmin())
@@ -206,12 +218,8 @@ class Simulation:
         In place (cycle by cycle, one row of scratch) rather than ``arr[order]``: a copy would hold the
         largest array twice (the 1e6-particle flaw table: +280 MB of peak).
         """
-        from .neighbours import build_cells, grid_for
-
         a = self.arrays
-        hmax = float(a["h"].max())
-        lo, size, ncell = grid_for(a["x"], KERNELS[self.plan.kernel].support * hmax, *periodic_bounds(a["prm"]))
-        _, order, _ = build_cells(a["x"], lo, size, ncell)
+        order = self.cell_grid()["order"]
         n = self.n
         seq, first = _cycles(order)
         permuted = set()

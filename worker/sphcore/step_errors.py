@@ -32,7 +32,6 @@ from typing import Any
 import numba
 import numpy as np
 
-from .codegen import GRID_ARRAYS, periodic_bounds
 from .physics.eos import EOS_KIND_ID
 from .fields import state_arrays
 from .kernels import KERNELS
@@ -120,15 +119,13 @@ def _probe_phases(sim) -> tuple[str | None, int]:
     grid: dict = {}
 
     def build_grid():
-        hmax = float(a["h"].max())
-        lo, size, ncell = mod.grid_for(a["x"], mod.SUPPORT * hmax, *periodic_bounds(a["prm"]))
-        grid.update(zip(GRID_ARRAYS, mod.build_cells(a["x"], lo, size, ncell) + (ncell,)))
+        grid.update(sim.cell_grid())
 
     def whole(name):
-        return lambda: getattr(mod, name)(*sim.arguments(name, t=sim.t, final=False, **grid))
+        return lambda: sim.call(name, t=sim.t, final=False, **grid)
 
     def rows(name):  # the phase on particles lo..hi: every state array's rows
-        return lambda lo, hi: getattr(mod, name)(*sim.arguments(name, t=sim.t, final=False, **{k: a[k][lo:hi] for k in state}))
+        return lambda lo, hi: sim.call(name, t=sim.t, final=False, **{k: a[k][lo:hi] for k in state})
 
     if _raises(build_grid) is not None:
         return "neighbour_grid", -1
