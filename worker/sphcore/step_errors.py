@@ -32,7 +32,9 @@ from typing import Any
 import numba
 import numpy as np
 
+from . import tensors
 from .physics.eos import EOS_KIND_ID
+from .physics.fracture import damage as dm
 from .fields import state_arrays
 from .kernels import KERNELS
 
@@ -166,25 +168,25 @@ def _probe_particle_update(sim, i: int) -> str | None:
     S = a["S"][i]
     if plan.fracture:
         Di = min(float(a["dmg"][i]) ** D, 1.0)
-        ph = mod.damaged_pressure(pi, Di)
+        ph = dm.damaged_pressure(pi, Di)
         fs = 1.0 - Di if a["mat_dmgS"][k] == 1 else 1.0
     else:
         Di, ph, fs = 0.0, pi, 1.0
     sg = fs * S - ph * np.eye(D)
     szz = {1: lambda: -0.5 * fs * S[0, 0] - ph, 2: lambda: -fs * (S[0, 0] + S[1, 1]) - ph, 3: lambda: 0.0}[D]()  # out of plane
-    if plan.artificial_stress and D == 2 and _raises(lambda: mod.principal_2(sg[0, 0], sg[0, 1], sg[1, 1])) is not None:
+    if plan.artificial_stress and D == 2 and _raises(lambda: tensors.principal_2(sg[0, 0], sg[0, 1], sg[1, 1])) is not None:
         return "artificial_stress"
     if plan.artificial_stress and D == 3 and _raises(
-            lambda: mod.principal_frame_3(sg[0, 0], sg[0, 1], sg[0, 2], sg[1, 1], sg[1, 2], sg[2, 2])) is not None:
+            lambda: tensors.principal_frame_3(sg[0, 0], sg[0, 1], sg[0, 2], sg[1, 1], sg[1, 2], sg[2, 2])) is not None:
         return "artificial_stress"
     if not plan.fracture or a["mat_law"][k] < 0 or a["n_flaws"][i] <= 0:
         return None
     if D == 1:
         smax = max(sg[0, 0], szz)
     elif D == 2:
-        f = lambda: mod.max_principal_stress_2d(sg[0, 0], sg[0, 1], sg[1, 1], szz)  # noqa: E731
+        f = lambda: dm.max_principal_stress_2d(sg[0, 0], sg[0, 1], sg[1, 1], szz)  # noqa: E731
     else:
-        f = lambda: mod.max_principal_stress_3d(sg[0, 0], sg[0, 1], sg[0, 2], sg[1, 1], sg[1, 2], sg[2, 2])  # noqa: E731
+        f = lambda: dm.max_principal_stress_3d(sg[0, 0], sg[0, 1], sg[0, 2], sg[1, 1], sg[1, 2], sg[2, 2])  # noqa: E731
     if D > 1:
         if _raises(f) is not None:
             return "principal_stress"
@@ -192,13 +194,13 @@ def _probe_particle_update(sim, i: int) -> str | None:
     K, mu = float(a["mat_K"][k]), float(a["mat_mu"][k])
     if smax > 0.0 and Di < 1.0:
         strain = smax / ((1.0 - Di) * 9.0 * K * mu / (3.0 * K + mu))
-        if _raises(lambda: mod.count_active(a["flaws"][i], a["n_flaws"][i], strain)) is not None:
+        if _raises(lambda: dm.count_active(a["flaws"][i], a["n_flaws"][i], strain)) is not None:
             return "active_flaws"
     if a["n_act"][i] > 0:
-        if _raises(lambda: mod.crack_speed(K, mu, Di, a["rho"][i], a["mat_cg"][k])) is not None:
+        if _raises(lambda: dm.crack_speed(K, mu, Di, a["rho"][i], a["mat_cg"][k])) is not None:
             return "crack_speed"
-        cg = mod.crack_speed(K, mu, Di, a["rho"][i], a["mat_cg"][k])
-        if _raises(lambda: mod.damage_rate(a["n_act"][i], a["n_flaws"][i], cg, mod.SUPPORT * a["h"][i], int(a["mat_law"][k]))) is not None:
+        cg = dm.crack_speed(K, mu, Di, a["rho"][i], a["mat_cg"][k])
+        if _raises(lambda: dm.damage_rate(a["n_act"][i], a["n_flaws"][i], cg, mod.SUPPORT * a["h"][i], int(a["mat_law"][k]))) is not None:
             return "damage_rate"
     return None
 

@@ -36,8 +36,11 @@ class MonaghanGrayStress(Strict):
 Params = MonaghanGrayStress
 
 
+# ---------------------------------------------------------------------------------------------
+# hooks of the generated loop (sphcore.codegen)
 def imports(ctx) -> list[str]:
-    return {1: [], 2: ["from sphcore.tensors import principal_2"], 3: ["from sphcore.tensors import principal_frame_3"]}[ctx.D]
+    return ["from sphcore.physics.artificial_stress import tensile",
+            f"tensile_correction = compiled(tensile, DIM={ctx.D}).tensile_correction"]
 
 
 def pair_setup(ctx) -> list[str]:
@@ -45,23 +48,9 @@ def pair_setup(ctx) -> list[str]:
 
 
 def particle(ctx) -> list[str]:
-    """R = -eps sigma+ / rho^2 in the principal frame (needs sg<ab> and inv2 = 1/rho^2)."""
-    C = ctx.C
-    lines = ["# artificial stress: R = -eps sigma+ / rho^2 in the principal frame (Monaghan 2000; docs/physics.md §7)",
-             "eps_as = prm[P_AS_EPS]"]
-    if ctx.D == 1:
-        return lines + ["R[i, 0, 0] = -eps_as * sg00 * inv2 if sg00 > 0.0 else 0.0"]
-    if ctx.D == 2:  # R = r1 I + (r0 - r1) P, P the projector onto the l0 axis
-        return lines + [
-            "l0, l1, p00, p01 = principal_2(sg00, sg01, sg11)",
-            "r0 = -eps_as * l0 * inv2 if l0 > 0.0 else 0.0", "r1 = -eps_as * l1 * inv2 if l1 > 0.0 else 0.0",
-            "R[i, 0, 0] = r1 + (r0 - r1) * p00", "R[i, 1, 1] = r0 - (r0 - r1) * p00",
-            "R[i, 0, 1] = (r0 - r1) * p01", "R[i, 1, 0] = R[i, 0, 1]",
-        ]
-    lines += ["lam, vec = principal_frame_3(sg00, sg01, sg02, sg11, sg12, sg22)"]
-    lines += [f"r{c} = -eps_as * lam[{c}] * inv2 if lam[{c}] > 0.0 else 0.0" for c in C]
-    return lines + [f"R[i, {a}, {b}] = " + " + ".join(f"r{c} * vec[{a}, {c}] * vec[{b}, {c}]" for c in C)
-                    for a in C for b in C]
+    """R_i from the damaged stress (ph, fs) and inv2 = 1/rho^2 of the strength slot's ``particle``."""
+    return ["# artificial stress: R = -eps sigma+ / rho^2 in the principal frame (Monaghan 2000; docs/physics.md §7)",
+            "tensile_correction(i, prm[P_AS_EPS], inv2, ph, fs, S, R)"]
 
 
 def pair_particle(ctx) -> list[str]:

@@ -45,8 +45,8 @@ def parameters(p: GradyKipp) -> dict[str, float]:
 
 
 def imports(ctx) -> list[str]:
-    lines = ["from sphcore.physics.fracture.damage import flaw_growth, damage_cap, damaged_pressure"]
-    return lines + ([f"from sphcore.physics.fracture.damage import max_principal_stress_{ctx.D}d"] if ctx.D > 1 else [])
+    """The damage kernels; sigma_max is the strength slot's ``largest_principal_stress`` (strength.hypoelastic)."""
+    return ["from sphcore.physics.fracture.damage import flaw_growth, damage_cap, damaged_pressure"]
 
 
 def damaged_stress(ctx) -> list[str]:
@@ -57,15 +57,13 @@ def damaged_stress(ctx) -> list[str]:
 
 def particle(ctx) -> list[str]:
     """Flaw activation at eps = sigma_max / ((1 - D) E) and the damage-root rate (damage.flaw_growth), from the
-    largest principal stress of sigma = sg<ab> (and sgzz below 3D) and D_i."""
-    smax = {1: "smax = max(sg00, sgzz)",
-            2: "smax = max_principal_stress_2d(sg00, sg01, sg11, sgzz)",
-            3: "smax = max_principal_stress_3d(sg00, sg01, sg02, sg11, sg12, sg22)"}[ctx.D]
+    largest principal value of the damaged stress (ph, fs of ``damaged_stress``, the out-of-plane component
+    included below 3D) and D_i."""
     return [
         "# flaw activation at eps = sigma_max / ((1 - D) E) and growth dD^(1/d)/dt = n_act c_g / R_s "
         "(Grady & Kipp 1980; Benz & Asphaug 1995; docs/physics.md §9)",
         "law = mat_law[k]", "ddmgdt[i] = 0.0", "if law >= 0 and n_flaws[i] > 0:",
-        "    " + smax,
+        "    smax = largest_principal_stress(i, ph, fs, S)",
         "    n_act[i], ddmgdt[i] = flaw_growth(smax, Di, mat_K[k], mat_mu[k], rhoi, flaws[i], n_flaws[i], n_act[i], "
         "SUPPORT * h[i], law, mat_cg[k])",
     ]
