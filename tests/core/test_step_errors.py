@@ -158,3 +158,18 @@ def test_without_the_fault_the_block_runs(tmp_path):
     assert result.status == "succeeded", result.error
     with ResultReader(tmp_path / "r.h5") as rd:
         assert np.max(rd.snapshot(rd.n_snapshots - 1, ["active_flaws"])["active_flaws"]) > 0
+
+
+def test_the_particle_probe_names_nothing_at_a_healthy_cracking_particle():
+    """At a particle with active flaws under tension every helper of the fracture path is called (sigma_max, the
+    flaw count, the crack speed, the damage rate) and none raises, so the probe names no quantity: a helper it
+    could not call would be reported as the quantity that failed."""
+    from sphcore.runner import setup
+    from sphcore.step_errors import _probe_particle_update
+
+    sim = setup(Scenario.model_validate(expanding_block()))
+    sim.advance(40, 1e9)
+    a = sim.arrays
+    cracking = np.flatnonzero((a["n_act"] > 0) & (a["n_flaws"] > 0) & (a["p"] < 0.0))
+    assert cracking.size > 0
+    assert [_probe_particle_update(sim, int(i)) for i in cracking[:5]] == [None] * min(5, cracking.size)

@@ -32,9 +32,12 @@ from typing import Any
 import numba
 import numpy as np
 
-from . import tensors
+from .codegen import P
+from .jit import compiled
+from .physics.artificial_stress import tensile
 from .physics.eos import EOS_KIND_ID
 from .physics.fracture import damage as dm
+from .physics.strength import hypoelastic
 from .fields import state_arrays
 from .kernels import KERNELS
 
@@ -155,7 +158,8 @@ def _probe_phases(sim) -> tuple[str | None, int]:
 
 def _probe_particle_update(sim, i: int) -> str | None:
     """The helper of the generated ``particle_update`` that raises at particle i, called with its inputs
-    (codegen.generate, "per-particle" section: EOS, sigma = -P_hat I + (1 - D) S, sigma_max, n_active, c_g, rate)."""
+    (codegen.generate, "per-particle" section: EOS, the artificial stress R and sigma_max of sigma = -P_hat I + (1 - D) S,
+    n_active, c_g, rate)."""
     mod, plan, a = sim.mod, sim.plan, sim.arrays
     D = plan.dim
     k = int(a["mat"][i])
@@ -165,32 +169,24 @@ def _probe_particle_update(sim, i: int) -> str | None:
     if not plan.strength:
         return None
     pi, _ = getattr(mod, f"eos_{kind}")(a["rho"][i], a["e"][i], a["mat_eos"][k])
-    S = a["S"][i]
     if plan.fracture:
         Di = min(float(a["dmg"][i]) ** D, 1.0)
         ph = dm.damaged_pressure(pi, Di)
         fs = 1.0 - Di if a["mat_dmgS"][k] == 1 else 1.0
     else:
         Di, ph, fs = 0.0, pi, 1.0
-    sg = fs * S - ph * np.eye(D)
-    szz = {1: lambda: -0.5 * fs * S[0, 0] - ph, 2: lambda: -fs * (S[0, 0] + S[1, 1]) - ph, 3: lambda: 0.0}[D]()  # out of plane
-    if plan.artificial_stress and D == 2 and _raises(lambda: tensors.principal_2(sg[0, 0], sg[0, 1], sg[1, 1])) is not None:
-        return "artificial_stress"
-    if plan.artificial_stress and D == 3 and _raises(
-            lambda: tensors.principal_frame_3(sg[0, 0], sg[0, 1], sg[0, 2], sg[1, 1], sg[1, 2], sg[2, 2])) is not None:
-        return "artificial_stress"
+    S = a["S"][i:i + 1]  # the particle's row: the per-particle functions index it as particle 0
+    if plan.artificial_stress:
+        tensile_correction = compiled(tensile, DIM=D).tensile_correction
+        R = np.empty_like(S)
+        if _raises(lambda: tensile_correction(0, a["prm"][P["as_eps"]], 1.0 / (a["rho"][i] * a["rho"][i]), ph, fs, S, R)) is not None:
+            return "artificial_stress"
     if not plan.fracture or a["mat_law"][k] < 0 or a["n_flaws"][i] <= 0:
         return None
-    if D == 1:
-        smax = max(sg[0, 0], szz)
-    elif D == 2:
-        f = lambda: dm.max_principal_stress_2d(sg[0, 0], sg[0, 1], sg[1, 1], szz)  # noqa: E731
-    else:
-        f = lambda: dm.max_principal_stress_3d(sg[0, 0], sg[0, 1], sg[0, 2], sg[1, 1], sg[1, 2], sg[2, 2])  # noqa: E731
-    if D > 1:
-        if _raises(f) is not None:
-            return "principal_stress"
-        smax = f()
+    largest_principal_stress = compiled(hypoelastic, DIM=D).largest_principal_stress
+    if _raises(lambda: largest_principal_stress(0, ph, fs, S)) is not None:
+        return "principal_stress"
+    smax = largest_principal_stress(0, ph, fs, S)
     K, mu = float(a["mat_K"][k]), float(a["mat_mu"][k])
     if smax > 0.0 and Di < 1.0:
         strain = smax / ((1.0 - Di) * 9.0 * K * mu / (3.0 * K + mu))
