@@ -8,12 +8,17 @@ about 4 min a run on one thread; the projectile at 0.4 of it, as in ``benchmarks
 
 * ``baseline``: the example as shipped (Weibull k = 5e34 m^-3, m = 8.5, damage_factor 0.1, crack speed 0.4 c_L);
 * ``weibull_k`` x10 and /10, ``weibull_m`` 8.0 and 9.5: the basalt's flaw parameters;
+* ``nakamura2007_m15/16/17``: the flaw parameters Nakamura et al. (2007) measured on basalt, (k, m) = (1e57, 15),
+  (1e61, 16), (1e65, 17) m^-3;
 * ``damage_factor`` x0.5 and x2: the step limit on the change of D^(1/3) per step;
 * ``R_s``: the subvolume radius of dD^(1/3)/dt = n_act c_g / R_s is hard-wired to the kernel support radius,
   R_s = 2 h (cubic spline, h the particle's current smoothing length; ``sphcore/codegen.py``, ``damage_rate(...,
   SUPPORT * h[i], ...)``). The rate depends on c_g / R_s only, and c_g appears nowhere else, so the rows
   ``crack_speed_factor`` 0.2 and 0.8 are exactly the runs with R_s = 4 h and R_s = h;
 * ``growth_law`` fraction (Spheral, rate (n_act/n_tot) c_g/R_s) and cube_root (OpenSPH, n_act^(1/3) c_g/R_s).
+
+The row ``principal_stresses`` of the JSON was run with ``benchmarks/variants/principal_stress_damage.patch``
+applied (its header says how); this script without the patch has no such row.
 
 and then, on the baseline's stored snapshots (no rerun), the post-hoc rows: the friends-of-friends linking
 length x0.5 / x1 / x2 (in units of the median h of the snapshot, as the runner does), the damage threshold of an
@@ -58,6 +63,12 @@ def _set_fracture(key, value):
     return edit
 
 
+def _set_flaws(k, m):
+    def edit(raw):
+        _fracture(raw).update(weibull_k=k, weibull_m=m)
+    return edit
+
+
 def _set_integrator(key, value):
     def edit(raw):
         raw["integrator"][key] = value
@@ -84,6 +95,9 @@ RUN_ROWS = {
     "k_div10": ("weibull_k", 5e33, "flaw number density /10", _set_fracture("weibull_k", 5e33)),
     "m_8.0": ("weibull_m", 8.0, "Schaefer et al. 2016", _set_fracture("weibull_m", 8.0)),
     "m_9.5": ("weibull_m", 9.5, "", _set_fracture("weibull_m", 9.5)),
+    "nakamura2007_m15": ("weibull_k, m", "1e57, 15", "Nakamura et al. 2007, measured (low end)", _set_flaws(1e57, 15.0)),
+    "nakamura2007_m16": ("weibull_k, m", "1e61, 16", "Nakamura et al. 2007, measured", _set_flaws(1e61, 16.0)),
+    "nakamura2007_m17": ("weibull_k, m", "1e65, 17", "Nakamura et al. 2007, measured (high end)", _set_flaws(1e65, 17.0)),
     "damage_factor_0.05": ("damage_factor", 0.05, "half", _set_integrator("damage_factor", 0.05)),
     "damage_factor_0.2": ("damage_factor", 0.2, "double", _set_integrator("damage_factor", 0.2)),
     "R_s_4h": ("R_s", "4 h", "crack_speed_factor 0.2 (rate c_g/R_s halved)", _set_fracture("crack_speed_factor", 0.2)),
