@@ -10,6 +10,8 @@ about 4 min a run on one thread; the projectile at 0.4 of it, as in ``benchmarks
 * ``weibull_k`` x10 and /10, ``weibull_m`` 8.0 and 9.5: the basalt's flaw parameters;
 * ``nakamura2007_m15/16/17``: the flaw parameters Nakamura et al. (2007) measured on basalt, (k, m) = (1e57, 15),
   (1e61, 16), (1e65, 17) m^-3;
+* ``av_half``, ``av_double``: the Monaghan artificial viscosity (alpha, beta) = (1, 2) of the example halved and
+  doubled;
 * ``damage_factor`` x0.5 and x2: the step limit on the change of D^(1/3) per step;
 * ``R_s``: the subvolume radius of dD^(1/3)/dt = n_act c_g / R_s is hard-wired to the kernel support radius,
   R_s = 2 h (cubic spline, h the particle's current smoothing length; ``sphcore/codegen.py``, ``damage_rate(...,
@@ -69,6 +71,12 @@ def _set_flaws(k, m):
     return edit
 
 
+def _set_viscosity(alpha, beta):
+    def edit(raw):
+        raw["physics"]["artificial_viscosity"].update(alpha=alpha, beta=beta)
+    return edit
+
+
 def _set_integrator(key, value):
     def edit(raw):
         raw["integrator"][key] = value
@@ -98,6 +106,8 @@ RUN_ROWS = {
     "nakamura2007_m15": ("weibull_k, m", "1e57, 15", "Nakamura et al. 2007, measured (low end)", _set_flaws(1e57, 15.0)),
     "nakamura2007_m16": ("weibull_k, m", "1e61, 16", "Nakamura et al. 2007, measured", _set_flaws(1e61, 16.0)),
     "nakamura2007_m17": ("weibull_k, m", "1e65, 17", "Nakamura et al. 2007, measured (high end)", _set_flaws(1e65, 17.0)),
+    "av_half": ("artificial_viscosity", "alpha 0.5, beta 1", "Monaghan AV halved", _set_viscosity(0.5, 1.0)),
+    "av_double": ("artificial_viscosity", "alpha 2, beta 4", "Monaghan AV doubled", _set_viscosity(2.0, 4.0)),
     "damage_factor_0.05": ("damage_factor", 0.05, "half", _set_integrator("damage_factor", 0.05)),
     "damage_factor_0.2": ("damage_factor", 0.2, "double", _set_integrator("damage_factor", 0.2)),
     "R_s_4h": ("R_s", "4 h", "crack_speed_factor 0.2 (rate c_g/R_s halved)", _set_fracture("crack_speed_factor", 0.2)),
