@@ -39,9 +39,11 @@ prints the JSON's rows at ``--dx`` as the Markdown table of docs/validation.md a
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -255,13 +257,16 @@ def measure_post(row: str, dx: float, runs: Path) -> dict:
 
 
 def merge(row: dict, meta: dict) -> None:
-    data = json.loads(OUT.read_text()) if OUT.exists() else {"rows": []}
-    data.update(meta)
-    order = list(RUN_ROWS) + list(POST_ROWS)
-    rows = [r for r in data["rows"] if not (r["id"] == row["id"] and r["dx"] == row["dx"])] + [row]
-    rows.sort(key=lambda r: (-r["dx"], order.index(r["id"]) if r["id"] in order else len(order)))
-    data["rows"] = rows
-    OUT.write_text(json.dumps(data, indent=1) + "\n")
+    """Put the row into the JSON, under a file lock: several processes may run rows side by side."""
+    with open(Path(tempfile.gettempdir()) / "sphlab_nakamura_sensitivity.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        data = json.loads(OUT.read_text()) if OUT.exists() else {"rows": []}
+        data.update(meta)
+        order = list(RUN_ROWS) + list(POST_ROWS)
+        rows = [r for r in data["rows"] if not (r["id"] == row["id"] and r["dx"] == row["dx"])] + [row]
+        rows.sort(key=lambda r: (-r["dx"], order.index(r["id"]) if r["id"] in order else len(order)))
+        data["rows"] = rows
+        OUT.write_text(json.dumps(data, indent=1) + "\n")
 
 
 def _cell(x, fmt):
