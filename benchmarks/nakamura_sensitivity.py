@@ -264,7 +264,7 @@ def merge(row: dict, meta: dict) -> None:
         data.update(meta)
         order = list(RUN_ROWS) + list(POST_ROWS)
         rows = [r for r in data["rows"] if not (r["id"] == row["id"] and r["dx"] == row["dx"])] + [row]
-        rows.sort(key=lambda r: (-r["dx"], order.index(r["id"]) if r["id"] in order else len(order)))
+        rows.sort(key=lambda r: (-r["dx"], r["kind"] != "run", order.index(r["id"]) if r["id"] in order else len(order)))
         data["rows"] = rows
         OUT.write_text(json.dumps(data, indent=1) + "\n")
 
