@@ -7,7 +7,8 @@ One process; each kernel is a ``prange`` over 2 equal, independent chunks, timed
 (``numba.set_num_threads``) alternating, round after round, wall clock, minimum over rounds; ``--repeats``
 such measurements of each:
 
-* ``fma``: 12 independent FMA chains per chunk in registers (no memory traffic);
+* ``fma``: 12 independent multiply-add chains per chunk in registers (``roofline._fma_scalar``; no memory
+  traffic);
 * ``stream_l2``: each chunk updates dst = 0.5 dst + src over its own 64 KiB row pair (in its core's L2), 2000
   times;
 * ``stream_dram``: the same over its own 128 MiB row pair (far beyond the shared L3), twice.
@@ -27,29 +28,17 @@ from pathlib import Path
 import numba
 import numpy as np
 from numba import njit, prange
+from roofline import _fma_scalar as fma_chains
 
 REPO = Path(__file__).resolve().parents[1]
 
 
-@njit(parallel=True, cache=True, fastmath=True)
+@njit(parallel=True, cache=True)
 def fma(n, b, c):
+    """roofline's 12 independent multiply-add chains, once per chunk."""
     out = np.zeros(2)
     for k in prange(2):
-        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = a10 = a11 = 1.0 + k
-        for _ in range(n):
-            a0 = a0 * b + c
-            a1 = a1 * b + c
-            a2 = a2 * b + c
-            a3 = a3 * b + c
-            a4 = a4 * b + c
-            a5 = a5 * b + c
-            a6 = a6 * b + c
-            a7 = a7 * b + c
-            a8 = a8 * b + c
-            a9 = a9 * b + c
-            a10 = a10 * b + c
-            a11 = a11 * b + c
-        out[k] = a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7 + a8 + a9 + a10 + a11
+        out[k] = fma_chains(n, b, c)
     return out
 
 
