@@ -1,6 +1,6 @@
 """Resolution study of the Nakamura & Fujiwara (1991) impact against the experiment.
 
-    .venv/bin/python benchmarks/nakamura_study.py --dx 0.004 0.002 0.0014 --t-end 6e-5 --threads 2
+    .venv/bin/python benchmarks/nakamura_study.py --dx 0.004 0.002 0.0014 --t-end 6e-5 --threads 2 [--runs-dir DIR]
 
 Runs ``examples/basalt_impact.json`` (nylon sphere at 3.2 km/s into a 6 cm basalt sphere at 30 degrees) at each
 target spacing, with the projectile at 0.4 of it (the shipped 2 mm / 0.8 mm pair), and records, at every snapshot,
@@ -8,7 +8,8 @@ the fragments the run found (friends-of-friends over D < 1, linking length ``out
 the median h): the largest fragment's share of the target's mass (as the lattice has it) and its speed in the target's initial rest frame, the
 fragment count, the slope of the cumulative distribution N(>m) of the small fragments, and the exponent of the fragment
 speed against mass. Each run is merged into ``benchmarks/results/nakamura_study.json`` as soon as it ends, so a
-session cut short keeps the runs it finished. The experiment: largest fragment 31 % of the target at 1.35 m/s,
+session cut short keeps the runs it finished; each run's result file stays in ``--runs-dir`` (default: a new
+temporary directory), named ``nakamura_dx<dx>mm.h5``, and its path is in the row (``result_file``). The experiment: largest fragment 31 % of the target at 1.35 m/s,
 V(m) = 6.4 (m/M)^-0.155 m/s, small fragments n(m) ~ m^-3/5 (docs/validation.md).
 """
 
@@ -72,12 +73,12 @@ def analyse(rd, k: int, m_particle: float, target_mass: float) -> dict:
     }
 
 
-def run_one(dx: float, t_end: float, interval: float, seed: int) -> dict:
+def run_one(dx: float, t_end: float, interval: float, seed: int, runs_dir: Path | None = None) -> dict:
     from sphcore.io import ResultReader
     from sphcore.runner import run_scenario
 
     sc = scenario(dx, t_end, interval, seed)
-    out = Path(tempfile.mkdtemp()) / "run.h5"
+    out = (runs_dir or Path(tempfile.mkdtemp())) / f"{sc.name}.h5"
     t0 = time.perf_counter()
     result = run_scenario(sc, out)
     wall = time.perf_counter() - t0
@@ -105,6 +106,7 @@ def run_one(dx: float, t_end: float, interval: float, seed: int) -> dict:
         **{k: final.get(k) for k in ("largest_fraction", "largest_speed", "fragments", "slope",
                                      "speed_mass_exponent", "speed_mass_prefactor")},
         "history": history,
+        "result_file": str(out),
     }
 
 
@@ -115,21 +117,25 @@ def main() -> None:
     ap.add_argument("--interval", type=float, default=5e-6)
     ap.add_argument("--seed", type=int, default=1991)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--runs-dir", type=Path, default=None,
+                    help="keep each run's result file here (default: a new temporary directory; the path is printed)")
     args = ap.parse_args()
+    if args.runs_dir is not None:
+        args.runs_dir.mkdir(parents=True, exist_ok=True)
     os.environ["NUMBA_NUM_THREADS"] = str(args.threads)
     data = json.loads(OUT.read_text()) if OUT.exists() else {"experiment": {
         "source": "Nakamura & Fujiwara 1991, as reported by Benz & Asphaug 1994 and later reproductions",
         "largest_fraction": 0.31, "largest_speed": 1.35, "speed_mass": "V = 6.4 (m/M)^-0.155 m/s",
         "small_fragments": "n(m) ~ m^-3/5"}, "runs": []}
     for dx in args.dx:
-        row = run_one(dx, args.t_end, args.interval, args.seed)
+        row = run_one(dx, args.t_end, args.interval, args.seed, args.runs_dir)
         data["runs"] = [r for r in data["runs"] if not (r["dx"] == dx and r["seed"] == args.seed)] + [row]
         data["runs"].sort(key=lambda r: (-r["dx"], r["seed"]))
         data["command"] = "benchmarks/nakamura_study.py --dx <m> ... --t-end <s> --threads <n>"
         OUT.write_text(json.dumps(data, indent=1) + "\n")
         print(f"dx {dx * 1e3:g} mm: {row['particles']} particles, {row['status']}, wall {row['wall_s']:.0f} s; "
               f"largest {row['largest_fraction']:.3f} at {row['largest_speed']:.2f} m/s, {row['fragments']} fragments, "
-              f"slope {row['slope']}, V(m) exponent {row['speed_mass_exponent']}", flush=True)
+              f"slope {row['slope']}, V(m) exponent {row['speed_mass_exponent']}; {row['result_file']}", flush=True)
         for h in row["history"]:
             print(f"   t = {h['time'] * 1e6:5.1f} us  largest {h['largest_fraction']:.3f}  speed {h['largest_speed']}  "
                   f"fragments {h['fragments']}", flush=True)
