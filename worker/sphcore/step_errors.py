@@ -189,7 +189,7 @@ def _probe_particle_update(sim, i: int) -> str | None:
     smax = largest_principal_stress(0, ph, fs, S)
     K, mu = float(a["mat_K"][k]), float(a["mat_mu"][k])
     if smax > 0.0 and Di < 1.0:
-        strain = smax / ((1.0 - Di) * 9.0 * K * mu / (3.0 * K + mu))
+        strain = dm.local_strain(smax, Di, dm.youngs_modulus(K, mu))
         if _raises(lambda: dm.count_active(a["flaws"][i], a["n_flaws"][i], strain)) is not None:
             return "active_flaws"
     if a["n_act"][i] > 0:

@@ -202,9 +202,8 @@ def damaged_pressure(p: float, damage: float) -> float:
 def flaw_growth(smax, damage, K, mu, rho, thresholds_row, n_flaws, n_active, support_radius, law, crack_speed_factor):
     """Steps 2-4 of the module docstring for one particle: activate the flaws below eps = sigma_max / ((1-D) E)
     (the count only grows), then the rate of d = D^(1/dim). Returns (n_active, dd/dt)."""
-    E = 9.0 * K * mu / (3.0 * K + mu)
     if smax > 0.0 and damage < 1.0:
-        na = count_active(thresholds_row, n_flaws, smax / ((1.0 - damage) * E))
+        na = count_active(thresholds_row, n_flaws, local_strain(smax, damage, youngs_modulus(K, mu)))
         if na > n_active:
             n_active = na
     rate = 0.0
