@@ -24,9 +24,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "worker"))
 
 from sphcore.io import ResultReader  # noqa: E402
+from sphcore.kernels import KERNELS  # noqa: E402
 from sphcore.neighbours import grid_for  # noqa: E402
-
-SUPPORT = 2.0  # cubic spline
+from sphcore.schema import Scenario  # noqa: E402
 
 
 def mean_candidates(x: np.ndarray, radius: float) -> tuple[float, list[float]]:
@@ -50,6 +50,7 @@ def main() -> None:
     ap.add_argument("--label", default=None, help="what the result file is (stored instead of its path)")
     args = ap.parse_args()
     rd = ResultReader(args.result)
+    support = KERNELS[Scenario.model_validate(rd.scenario).resolution.kernel].support
     series = rd.series()
     t_hist, wall = series["time"], series["wall_seconds"]
     times = rd.times()
@@ -58,8 +59,8 @@ def main() -> None:
         s = rd.snapshot(k, ["position", "smoothing_length"])
         x, h = s["position"], s["smoothing_length"]
         steps = (t_hist > times[k]) & (t_hist <= times[k + 1])
-        cand_max, cell_max = mean_candidates(x, SUPPORT * float(h.max()))
-        cand_p99, cell_p99 = mean_candidates(x, SUPPORT * float(np.percentile(h, 99)))
+        cand_max, cell_max = mean_candidates(x, support * float(h.max()))
+        cand_p99, cell_p99 = mean_candidates(x, support * float(np.percentile(h, 99)))
         rows.append({
             "t_start": float(times[k]), "t_end": float(times[k + 1]), "steps": int(steps.sum()),
             "wall_ms_per_step": round(1e3 * float(np.mean(wall[steps])), 2) if steps.any() else None,
