@@ -1,7 +1,7 @@
 """Two checkouts of the core, step for step: ``step_ab.py`` run alternately under each, in pairs of processes.
 
     .venv/bin/python benchmarks/ab_checkouts.py SCENARIO /path/to/A /path/to/B [--steps 30] [--rounds 3]
-        [--pairs 32] [--out results.jsonl]          # --summary results.jsonl: print the summary of a file
+        [--pairs 32] [--resume RESULT.h5:K] [--out results.jsonl]   # --summary results.jsonl: print a file's summary
 
 SCENARIO is a scenario file or a ``scene:dim:N`` case of ``core_bench.py`` (``rings:2:0``, ``fracture:3:64000``).
 Each pair runs A then B (B then A in every other pair), each process with its checkout's ``worker`` on
@@ -25,13 +25,15 @@ HERE = Path(__file__).resolve().parent
 
 
 def rev(checkout: str) -> str:
-    return subprocess.run(["git", "-C", checkout, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    """The checkout's commit (``-dirty`` with uncommitted changes) and its folder's name."""
+    described = subprocess.run(["git", "-C", checkout, "describe", "--always", "--dirty"], capture_output=True, text=True)
+    return f"{described.stdout.strip()}:{Path(checkout).resolve().name}"
 
 
-def one_run(checkout: str, scenario: str, steps: int, rounds: int) -> dict:
+def one_run(checkout: str, scenario: str, steps: int, rounds: int, extra: list[str]) -> dict:
     env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=str(Path(checkout) / "worker"),
                NUMBA_CACHE_DIR=f"/tmp/ab_cache_{Path(checkout).resolve().name}")
-    out = subprocess.run([sys.executable, str(HERE / "step_ab.py"), scenario, str(steps), str(rounds)], cwd=checkout,
+    out = subprocess.run([sys.executable, str(HERE / "step_ab.py"), scenario, str(steps), str(rounds), *extra], cwd=checkout,
                          env=env, capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -62,6 +64,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--pairs", type=int, default=32)
+    ap.add_argument("--resume", default=None, help="start from snapshot K of a run of SCENARIO (step_ab.py --resume)")
     ap.add_argument("--out", default="/tmp/ab_checkouts.jsonl")
     args = ap.parse_args()
     if Path(args.scenario).is_file():
@@ -76,7 +79,7 @@ def main() -> None:
     with open(args.out, "a") as out:
         for p in range(1, args.pairs + 1):
             for checkout in ((args.a, args.b) if p % 2 else (args.b, args.a)):
-                run = one_run(checkout, scenario, args.steps, args.rounds)
+                run = one_run(checkout, scenario, args.steps, args.rounds, ["--resume", args.resume] if args.resume else [])
                 out.write(json.dumps({"pair": p, "core": rev(checkout), "run": run}) + "\n")
                 out.flush()
     print(summary(args.out))

@@ -1,14 +1,20 @@
-"""Why a step of the Nakamura impact gets dearer as the run goes on: the cell size follows the largest h.
+"""What a step of the Nakamura impact costs as the run goes on, and the pairs its cell grid makes it scan.
 
-    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/impact_step_cost.py RESULT.h5 \
+    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/impact_step_cost.py LABEL=RESULT.h5 [LABEL=RESULT.h5 ...] \
         [--out benchmarks/results/impact_step_cost.json]
 
-RESULT.h5 is a run of ``examples/basalt_impact.json`` (``benchmarks/nakamura_study.py`` writes one per spacing).
-For each interval between snapshots: the steps, the wall time per step from the run's own history, and at the
-snapshot that opens it the particles' h (largest, 99th percentile, median), the cell side the solver's grid takes
-(``sphcore.neighbours.grid_for`` with radius = kernel support x the largest h) and the mean number of candidates a
-particle scans: the particles in its 3^3 cells, counted on that grid and on one whose side follows the 99th
-percentile of h instead (the particles above it would need a wider stencil: not implemented).
+Each RESULT.h5 is a run of ``examples/basalt_impact.json`` (``benchmarks/nakamura_study.py --runs-dir DIR`` keeps
+one per spacing); LABEL says what it is (the core and the command that made it).  For each interval between
+snapshots: the steps and the wall time per step from the run's own history, and at the snapshot that opens it the
+particles' h (largest, median, mean) and, on two grids (``sphcore.neighbours.cell_grid``), the cell side, the wide
+particles and the mean number of candidates a particle scans:
+
+* ``largest_h``: every particle binned, cells sized by the largest h (``wide_ratio = inf``); a particle scans the
+  particles of its 3^D cells;
+* ``wide_split``: cells sized by ``WIDE_H`` times the mean h where the largest h is above that; a narrow particle
+  scans its 3^D cells, a wide one the cells its support reaches plus the other wide particles.
+
+The symmetric pair pass visits each pair once, so it scans about half of these candidates.
 """
 
 from __future__ import annotations
@@ -25,31 +31,49 @@ sys.path.insert(0, str(ROOT / "worker"))
 
 from sphcore.io import ResultReader  # noqa: E402
 from sphcore.kernels import KERNELS  # noqa: E402
-from sphcore.neighbours import grid_for  # noqa: E402
+from sphcore.neighbours import WIDE_H, cell_grid  # noqa: E402
 from sphcore.schema import Scenario  # noqa: E402
 
 
-def mean_candidates(x: np.ndarray, radius: float) -> tuple[float, list[float]]:
-    """Mean over particles of the particle count in the 27 cells around its own, on grid_for's grid."""
-    lo, size, ncell = grid_for(x, radius, np.zeros(3), np.zeros(3))
-    idx = np.minimum(((x - lo) / size).astype(np.int64), ncell - 1)
-    counts = np.zeros(tuple(ncell + 2), dtype=np.int64)
-    np.add.at(counts, tuple((idx + 1).T), 1)
-    total = np.zeros_like(counts)
-    for dx in (-1, 0, 1):
-        for dy in (-1, 0, 1):
-            for dz in (-1, 0, 1):
-                total += np.roll(counts, (dx, dy, dz), axis=(0, 1, 2))
-    return float(np.mean(total[tuple((idx + 1).T)])), size.tolist()
+def box_sums(table: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Sums of ``table`` over the inclusive index boxes a[k] .. b[k] (3 axes), from its summed-area table."""
+    sat = np.zeros(tuple(s + 1 for s in table.shape), dtype=np.int64)
+    sat[1:, 1:, 1:] = table.cumsum(0).cumsum(1).cumsum(2)
+    out = np.zeros(len(a), dtype=np.int64)
+    b1 = b + 1
+    for corner in range(8):
+        idx = [np.where((corner >> d) & 1, b1[:, d], a[:, d]) for d in range(3)]
+        sign = (-1) ** (3 - sum((corner >> d) & 1 for d in range(3)))
+        out += sign * sat[idx[0], idx[1], idx[2]]
+    return out
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("result")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "impact_step_cost.json"))
-    ap.add_argument("--label", default=None, help="what the result file is (stored instead of its path)")
-    args = ap.parse_args()
-    rd = ResultReader(args.result)
+def grid_candidates(x: np.ndarray, h: np.ndarray, support: float, ratio: float) -> dict:
+    """Cell side, wide particles and mean candidates per particle on ``cell_grid(x, h, ratio, ...)``."""
+    dim = x.shape[1]
+    xx = np.zeros((len(x), 3))
+    xx[:, :dim] = x
+    start, order, cell_of, ncell, lo, size = cell_grid(xx, h, ratio, support, np.zeros(3), np.zeros(3))
+    total = int(np.prod(ncell))
+    counts = np.diff(start[:total + 1]).reshape(tuple(ncell[::-1])).transpose(2, 1, 0)  # [c0, c1, c2]
+    wide = cell_of == total
+    narrow = ~wide
+    k = np.minimum(((xx[narrow] - lo) / size).astype(np.int64), ncell - 1)
+    cand = box_sums(counts, np.maximum(k - 1, 0), np.minimum(k + 1, ncell - 1)).astype(float)
+    nwide = int(wide.sum())
+    if nwide:
+        reach = 0.5 * (support * h[wide][:, None] + size[None, :])
+        a = np.floor((xx[wide] - reach - lo) / size).astype(np.int64)
+        b = np.floor((xx[wide] + reach - lo) / size).astype(np.int64)
+        empty = np.any((b < 0) | (a >= ncell), axis=1)
+        a, b = np.clip(a, 0, ncell - 1), np.clip(b, 0, ncell - 1)
+        wide_cand = np.where(empty, 0, box_sums(counts, a, b)) + (nwide - 1)
+        cand = np.concatenate([cand, wide_cand])
+    return {"cell": float(size[0]), "wide": nwide, "candidates_per_particle": round(float(cand.mean()), 1)}
+
+
+def rows_of(path: str) -> tuple[int, list[dict]]:
+    rd = ResultReader(path)
     support = KERNELS[Scenario.model_validate(rd.scenario).resolution.kernel].support
     series = rd.series()
     t_hist, wall = series["time"], series["wall_seconds"]
@@ -59,19 +83,28 @@ def main() -> None:
         s = rd.snapshot(k, ["position", "smoothing_length"])
         x, h = s["position"], s["smoothing_length"]
         steps = (t_hist > times[k]) & (t_hist <= times[k + 1])
-        cand_max, cell_max = mean_candidates(x, support * float(h.max()))
-        cand_p99, cell_p99 = mean_candidates(x, support * float(np.percentile(h, 99)))
         rows.append({
             "t_start": float(times[k]), "t_end": float(times[k + 1]), "steps": int(steps.sum()),
             "wall_ms_per_step": round(1e3 * float(np.mean(wall[steps])), 2) if steps.any() else None,
-            "h_max": float(h.max()), "h_p99": float(np.percentile(h, 99)), "h_median": float(np.median(h)),
-            "cell": cell_max[0], "candidates_per_particle": round(cand_max, 1),
-            "cell_from_h_p99": cell_p99[0], "candidates_per_particle_h_p99": round(cand_p99, 1),
-            "particles_above_h_p99": int(np.sum(h > np.percentile(h, 99))),
+            "h_max": float(h.max()), "h_median": float(np.median(h)), "h_mean": float(h.mean()),
+            "largest_h": grid_candidates(x, h, support, np.inf),
+            "wide_split": grid_candidates(x, h, support, WIDE_H),
         })
         print(json.dumps(rows[-1]), flush=True)
-    Path(args.out).write_text(json.dumps({"result": args.label or str(args.result), "particles": int(len(x)), "rows": rows},
-                                         indent=1) + "\n")
+    return len(x), rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("results", nargs="+", metavar="LABEL=RESULT.h5")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "impact_step_cost.json"))
+    args = ap.parse_args()
+    runs = []
+    for item in args.results:
+        label, _, path = item.rpartition("=")
+        n, rows = rows_of(path)
+        runs.append({"label": label or path, "particles": n, "rows": rows})
+    Path(args.out).write_text(json.dumps({"wide_h": WIDE_H, "runs": runs}, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -317,8 +317,9 @@ def _pair_pass(tree: ast.Module) -> ast.FunctionDef:
 
 
 def _kk_loop(fdef: ast.FunctionDef) -> ast.For:
-    return next(n for n in ast.walk(fdef) if isinstance(n, ast.For) and isinstance(n.target, ast.Name)
-                and n.target.id == "kk")
+    """The first candidate loop in the source: the cells' pass (the wide particles' pass follows it)."""
+    return min((n for n in ast.walk(fdef) if isinstance(n, ast.For) and isinstance(n.target, ast.Name)
+                and n.target.id == "kk"), key=lambda n: n.lineno)
 
 
 def _split(loop: ast.For) -> int:
@@ -609,7 +610,7 @@ def measure_case(case: str, rounds: int, variants: list[str]) -> dict:
     n = sim.n
     perm = np.random.default_rng(0).permutation(n)
     shuffled = {k: np.ascontiguousarray(v[perm]) for k, v in a.items() if k in codegen.state_arrays(sim.plan) and v.shape[:1] == (n,)}
-    args2 = sim.arguments("pair_pass", **shuffled, **sim.cell_grid(shuffled["x"]))
+    args2 = sim.arguments("pair_pass", **shuffled, **sim.cell_grid(shuffled["x"], shuffled["h"]))
     calls = {name: (lambda f=f: f(*args)) for name, f in fs.items()}
     calls["shuffled"] = lambda: m.pair_pass(*args2)
     out["variants"] = time_passes(calls, rounds)

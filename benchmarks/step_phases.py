@@ -2,6 +2,7 @@
 
     NUMBA_NUM_THREADS=1 NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/step_phases.py elastic:2:1e5 \
         [--rounds 9] [--stat min|median] [--clock cpu|wall]
+    ... benchmarks/step_phases.py SCENARIO.json --resume RESULT.h5:K     # snapshot K of a run of a scenario file
 
 The case is ``scene:dim:N`` of ``core_bench.py`` (``rings:2:0`` for the PySPH rings, perturbed by 20 m/s
 as in ``compare_pysph``). Each round calls every phase of the generated module once on the same state
@@ -23,12 +24,25 @@ import numpy as np
 from core_bench import scenario
 
 
-def prepare(case: str):
+def prepare(case: str, resume: str | None = None):
     """The ``scene:dim:N`` case of core_bench.py, set up and perturbed (the rings by 20 m/s as in compare_pysph,
-    the others by 1 % of the wave speed), three steps in: the state every phase is timed on."""
+    the others by 1 % of the wave speed), three steps in: the state every phase is timed on.  A scenario file
+    instead, with ``resume`` = ``RESULT.h5:K``: snapshot K of a run of it, three steps in."""
     from sphcore.runner import setup
     from sphcore.schema import Scenario
 
+    if case.endswith(".json"):
+        import json
+        from pathlib import Path
+
+        from step_ab import restore
+
+        sim = setup(Scenario.model_validate(json.loads(Path(case).read_text())))
+        sim.compile()
+        if resume:
+            restore(sim, *resume.rsplit(":", 1))
+        sim.advance(3, 1e9)
+        return sim
     scene, dim, n = case.split(":")
     sim = setup(Scenario.model_validate(scenario(scene, int(dim), float(n))))
     sim.evaluate()
@@ -47,13 +61,14 @@ def prepare(case: str):
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("case")
+    ap.add_argument("--resume", default=None, help="RESULT.h5:K, with a scenario file as the case")
     ap.add_argument("--rounds", type=int, default=9)
     ap.add_argument("--stat", choices=("min", "median"), default="min")
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu")
     args = ap.parse_args()
 
 
-    sim = prepare(args.case)
+    sim = prepare(args.case, args.resume)
     a, m = sim.arrays, sim.mod
     g = sim.cell_grid()
     row = np.zeros(a["hist"].shape[1])

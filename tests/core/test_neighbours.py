@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sphcore.neighbours import build_cells, grid_for, neighbour_lists
+from sphcore.neighbours import MAX_CELLS_PER_PARTICLE, build_cells, grid_for, grid_h, neighbour_lists
 
 def bounds(periodic=None):
     """(lo[3], hi[3]) for grid_for from {axis: (lo, hi)}, or (lo, hi) for x alone."""
@@ -15,6 +15,11 @@ def bounds(periodic=None):
 
 
 NO_PERIODIC = bounds()
+
+
+def grid(x, radius, periodic_lo, periodic_hi):
+    """grid_for with every particle narrow."""
+    return grid_for(x, np.zeros(len(x)), 0.0, radius, periodic_lo, periodic_hi)
 
 
 def brute_force(x, radius, periodic=None):
@@ -88,9 +93,9 @@ def test_far_apart_points_coarsen_the_grid(dim):
     pair = np.array([[3e5] * dim, [3e5 + 0.01] + [3e5] * (dim - 1)])  # an isolated close pair
     x = np.concatenate([a, b, far, pair])
     radius = 0.02
-    lo, size, ncell = grid_for(x, radius, *NO_PERIODIC)
+    lo, size, ncell = grid(x, radius, *NO_PERIODIC)
     assert size[0] > 1e3 * radius, "coarsening path not taken"
-    assert int(np.prod(ncell)) <= 2**dim * (4 * len(x) + 64)  # memory stays O(N)
+    assert int(np.prod(ncell)) <= 2**dim * (MAX_CELLS_PER_PARTICLE * len(x) + 64)  # memory stays O(N)
     assert_same(x, radius)
     got = cell_rows(x, radius)
     assert got[len(x) - 1] == {len(x) - 2}
@@ -130,11 +135,11 @@ def test_periodic_1d_minimum_image(radius):
 def test_periodic_cell_count_matches_domain():
     lo, hi = 0.0, 1.0
     x = np.linspace(lo, hi, 50, endpoint=False)[:, None]
-    glo, size, ncell = grid_for(x, 0.125, *bounds((lo, hi)))
+    glo, size, ncell = grid(x, 0.125, *bounds((lo, hi)))
     assert glo[0] == lo and ncell[0] == 8 and size[0] * ncell[0] == pytest.approx(hi - lo)
-    glo, size, ncell = grid_for(x, 0.1, *bounds((lo, hi)))  # 1.0 // 0.1 == 9.0 in floating point: 9 cells
+    glo, size, ncell = grid(x, 0.1, *bounds((lo, hi)))  # 1.0 // 0.1 == 9.0 in floating point: 9 cells
     assert size[0] >= 0.1 and ncell[0] in (9, 10) and size[0] * ncell[0] == pytest.approx(hi - lo)
-    glo, size, ncell = grid_for(x, 0.4, *bounds((lo, hi)))  # fewer than 3 cells: one cell
+    glo, size, ncell = grid(x, 0.4, *bounds((lo, hi)))  # fewer than 3 cells: one cell
     assert ncell[0] == 1
 
 
@@ -159,8 +164,8 @@ def test_periodic_axes_in_2d_and_3d(dim, periodic):
 def test_build_cells_is_a_counting_sort(dim):
     rng = np.random.default_rng(40 + dim)
     x = rng.uniform(0.0, 1.0, size=(500, dim))
-    lo, size, ncell = grid_for(x, 0.1, *NO_PERIODIC)
-    start, order, cell_of = build_cells(x, lo, size, ncell)
+    lo, size, ncell = grid(x, 0.1, *NO_PERIODIC)
+    start, order, cell_of = build_cells(x, np.zeros(len(x)), 0.0, lo, size, ncell)
     assert sorted(order.tolist()) == list(range(len(x)))
     assert start[0] == 0 and start[-1] == len(x) and np.all(np.diff(start) >= 0)
     for c in range(int(np.prod(ncell))):
@@ -178,8 +183,8 @@ def test_cell_count_is_order_n_for_a_collinear_cloud(dim):
     n = 100
     x = np.zeros((n, dim))
     x[:, 0] = rng.uniform(0.0, 1e6, n)
-    lo, size, ncell = grid_for(x, 1e-3, *NO_PERIODIC)
-    assert int(np.prod(ncell)) <= 2**dim * (4 * n + 64), ncell
+    lo, size, ncell = grid(x, 1e-3, *NO_PERIODIC)
+    assert int(np.prod(ncell)) <= 2**dim * (MAX_CELLS_PER_PARTICLE * n + 64), ncell
 
 
 def test_in_place_reorder_equals_a_gather():
@@ -189,10 +194,43 @@ def test_in_place_reorder_equals_a_gather():
 
     rng = np.random.default_rng(4)
     x = rng.random((5000, 3))
-    lo, size, nc = grid_for(x, 0.05, *NO_PERIODIC)
-    _, order, _ = bc(x, lo, size, nc)
+    lo, size, nc = grid(x, 0.05, *NO_PERIODIC)
+    _, order, _ = bc(x, np.zeros(len(x)), 0.0, lo, size, nc)
     seq, first = _cycles(order)
     for arr in (rng.random((5000, 3)), rng.random(5000), rng.integers(0, 9, 5000), rng.random((5000, 3, 3)), rng.random(5000) > 0.5):
         want = arr[order]
         _permute_rows(arr.reshape(5000, -1), seq, first)
         assert np.array_equal(arr, want)
+
+
+def test_grid_h_is_the_largest_h_unless_it_exceeds_the_wide_ratio_of_the_mean():
+    h = np.array([1.0, 1.0, 1.0, 1.2])
+    assert grid_h(h, 1.5) == 1.2  # largest 1.2 <= 1.5 x mean 1.05
+    h[3] = 4.0  # mean 1.75: the cut 2.625 is below the largest
+    assert grid_h(h, 1.5) == pytest.approx(1.5 * 1.75)
+    assert grid_h(h, np.inf) == 4.0
+    h[0] = np.nan  # a NaN h (the guards report it) leaves the largest finite h
+    assert grid_h(h, 1.5) == 4.0
+
+
+@pytest.mark.parametrize("dim", (2, 3))
+def test_wide_particles_sit_after_the_last_cell_and_leave_the_box(dim):
+    """Particles with h > hcut are in no cell: the extra range start[ncells]..start[ncells+1] holds them sorted by
+    x_0, and the grid's box spans the narrow particles only; each cell's particles stay in index order."""
+    rng = np.random.default_rng(60 + dim)
+    x = rng.uniform(0.0, 1.0, size=(400, dim))
+    h = np.full(400, 0.01)
+    wide = rng.random(400) < 0.1
+    h[wide] = 0.05
+    x[np.flatnonzero(wide)[0]] = 50.0  # a wide particle far away does not stretch the grid
+    lo, size, ncell = grid_for(x, h, 0.02, 0.1, *NO_PERIODIC)
+    assert np.all(lo[:dim] == x[~wide].min(axis=0)) and np.all(ncell[:dim] <= 11)
+    start, order, cell_of = build_cells(x, h, 0.02, lo, size, ncell)
+    total = int(np.prod(ncell))
+    assert len(start) == total + 2 and start[-1] == len(x)
+    w = np.flatnonzero(wide)
+    assert order[start[total]:].tolist() == w[np.argsort(x[w, 0], kind="stable")].tolist()
+    assert np.all(cell_of[wide] == total) and np.all(cell_of[~wide] < total)
+    for c in range(total):
+        members = order[start[c]:start[c + 1]]
+        assert np.all(cell_of[members] == c) and np.all(np.diff(members) > 0)

@@ -4,7 +4,8 @@ The symmetric pair pass writes each particle's sums in an order fixed by the cel
 gather pass (corrected gradients) writes each particle once, and the per-step reductions (time step,
 guards, diagnostics row) use fixed chunks. Any race or thread-dependent summation order shows up as a
 difference in the last bits after a few steps of a perturbed start: the rubber rings (2D slabs), the
-oscillating plate (gather pass) and the basalt impact (3D slabs, fracture, two smoothing lengths).
+oscillating plate (gather pass) and the basalt impact (3D slabs, fracture, two smoothing lengths), there with
+every 20th particle's h widened 2.5 times, so that the wide particles' serial pass (sphcore.neighbours) runs.
 """
 
 from __future__ import annotations
@@ -35,9 +36,11 @@ def digest(sim):
     h.update(sim.hist[:sim.step].tobytes())
     return h.hexdigest()
 
-def run(name, threads, steps, **over):
+def run(name, threads, steps, widen):
     runner.threads_for = lambda n: threads
-    sim = runner.setup(example(name, **over))
+    sim = runner.setup(example(name))
+    if widen:
+        sim.arrays["h"][::20] *= 2.5
     sim.evaluate()
     x = sim.arrays["x"]
     span = float(x.max() - x.min())
@@ -47,11 +50,13 @@ def run(name, threads, steps, **over):
     sim.arrays["v"][:, 1] += 0.05 * speed * np.sin(2 * np.pi * x[:, 0] / (0.1 * span))
     done, code, _ = sim.advance(steps, 1e9)
     assert done == steps and code == 0, (name, done, code)
-    return digest(sim)
+    g = sim.cell_grid()
+    cells = int(np.prod(g["ncell"]))
+    return digest(sim), int(g["start"][cells + 1] - g["start"][cells])
 
 out = {}
-for name, steps, over in (("rubber_rings", 12, {}), ("oscillating_plate", 12, {}), ("basalt_impact", 8, {})):
-    out[name] = [run(name, t, steps, **over) for t in (1, 2, 2)]
+for name, steps, widen in (("rubber_rings", 12, False), ("oscillating_plate", 12, False), ("basalt_impact", 8, True)):
+    out[name] = [run(name, t, steps, widen) for t in (1, 2, 2)]
 print(json.dumps(out))
 """
 
@@ -62,7 +67,8 @@ def test_one_and_two_threads_give_identical_states_and_diagnostics():
     proc = subprocess.run([sys.executable, "-c", textwrap.dedent(CHILD)], capture_output=True, text=True, env=env,
                           cwd=ROOT, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    digests = json.loads(proc.stdout.strip().splitlines()[-1])
-    for name, (one, two, two_again) in digests.items():
+    runs = json.loads(proc.stdout.strip().splitlines()[-1])
+    for name, ((one, _), (two, _), (two_again, wide)) in runs.items():
         assert two == two_again, f"{name}: two runs on 2 threads differ"
         assert one == two, f"{name}: 1 and 2 threads differ"
+        assert (wide > 0) == (name == "basalt_impact"), (name, wide)

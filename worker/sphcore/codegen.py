@@ -26,6 +26,7 @@ import ast
 import functools
 import hashlib
 import importlib.util
+import math
 import os
 import sys
 import tempfile
@@ -36,6 +37,7 @@ from filelock import FileLock
 
 from .fields import state_arrays
 from .kernels import KERNELS
+from .neighbours import WIDE_H
 from .physics.conservation import continuity, momentum_energy, summation, velocity_gradient
 from .physics.conservation.continuity import ipow as _ipow
 from .physics.scheme import Ctx
@@ -188,8 +190,8 @@ class _Src:
         return "\n".join(self.lines) + "\n"
 
 
-# the cell grid (sphcore.neighbours.build_cells and its cell count), as the pair passes take it
-GRID_ARRAYS = ("start", "order", "cell_of", "ncell")
+# the cell grid (sphcore.neighbours.cell_grid), as the pair passes take it
+GRID_ARRAYS = ("start", "order", "cell_of", "ncell", "lo", "size")
 MATERIAL_ARRAYS = ["mat_eos_kind", "mat_eos", "mat_mu", "mat_strength_kind", "mat_strength", "mat_K", "mat_law", "mat_cg", "mat_dmgS"]
 
 
@@ -221,13 +223,13 @@ def generate(plan: Plan) -> str:
         "import numpy as np",
         "from numba import njit, prange",
         f"from sphcore.kernels import {wname} as kernel_w, {dwname} as kernel_dwdq",
-        "from sphcore.neighbours import grid_for, build_cells",
+        "from sphcore.neighbours import cell_grid",
     )
     s("from sphcore.jit import compiled", *ctx.eos.imports(ctx), *ctx.strength.imports(ctx))
     if plan.quadratic_correction:
         s("from sphcore.corrections import gradient_weights, QUAD_MIN_SHEPARD")
     s(*ctx.artificial_stress.imports(ctx), *ctx.fracture.imports(ctx))
-    s("", f"D = {D}", f"SUPPORT = {kern.support!r}", f"SIGMA = {sigma!r}", "PAIR_FASTMATH = {" + ", ".join(repr(f) for f in sorted(PAIR_FASTMATH)) + "}", f"NCHUNK = {NCHUNK}", "")
+    s("", f"D = {D}", f"SUPPORT = {kern.support!r}", "WIDE_H = " + ("math.inf" if math.isinf(wide_ratio(plan)) else repr(wide_ratio(plan))), f"SIGMA = {sigma!r}", "PAIR_FASTMATH = {" + ", ".join(repr(f) for f in sorted(PAIR_FASTMATH)) + "}", f"NCHUNK = {NCHUNK}", "")
     for name, k in P.items():
         s(f"P_{name.upper()} = {k}")
     for name in history_columns(plan):
@@ -323,7 +325,7 @@ def generate(plan: Plan) -> str:
     grid_args = ", ".join(GRID_ARRAYS)
 
     # ---------------- optional first pass: summation density, Balsara switch -------------------
-    first_pass = plan.density == "summation" or plan.balsara
+    first_pass = has_first_pass(plan)
     if first_pass:
         s("@njit(parallel=True, cache=True)")
         s(f"def first_pass({state_args}, {mat_args}, prm, {grid_args}):")
@@ -512,9 +514,8 @@ def generate(plan: Plan) -> str:
     s("@njit(cache=True)")
     s(f"def rhs(t, {state_args}, {mat_args}, prm):")
     s.indent()
-    s("hmax = 0.0", "for i in range(x.shape[0]):", "    if h[i] > hmax:", "        hmax = h[i]")
-    s("lo, size, ncell = grid_for(x, SUPPORT * hmax, prm[P_PERIODIC_LO0:P_PERIODIC_LO0 + 3], prm[P_PERIODIC_HI0:P_PERIODIC_HI0 + 3])")
-    s("start, order, cell_of = build_cells(x, lo, size, ncell)")
+    s(f"{', '.join(GRID_ARRAYS)} = cell_grid(x, h, WIDE_H, SUPPORT, prm[P_PERIODIC_LO0:P_PERIODIC_LO0 + 3], "
+      "prm[P_PERIODIC_HI0:P_PERIODIC_HI0 + 3])")
     if first_pass and plan.density == "summation":
         s(f"first_pass({state_args}, {mat_args}, prm, {grid_args})")
     s(f"particle_update(t, {state_args}, {mat_args}, prm)")
@@ -893,6 +894,23 @@ def symmetric_pairs(plan: Plan) -> bool:
     return not plan.velocity_gradient_correction and not plan.periodic
 
 
+def has_first_pass(plan: Plan) -> bool:
+    """Whether a gather pass before the pair pass sums the density or the Balsara switch."""
+    return plan.density == "summation" or plan.balsara
+
+
+def wide_split(plan: Plan) -> bool:
+    """Whether the cell grid may leave the particles of large h out (sphcore.neighbours): only the symmetric pair
+    pass searches for them, so every pass over pairs must be that one; with one h for all there are none."""
+    return (symmetric_pairs(plan) and not has_first_pass(plan) and not plan.kernel_gradient_correction
+            and not plan.uniform_h)
+
+
+def wide_ratio(plan: Plan) -> float:
+    """The plan's ``wide_ratio`` for sphcore.neighbours.grid_h (inf: no particle is wide)."""
+    return WIDE_H if wide_split(plan) else math.inf
+
+
 def _emit_symmetric_pair_pass(s: _Src, ctx: Ctx, state_args: str, mat_args: str, grid_args: str):
     """The pair pass with each pair evaluated once and its antisymmetric parts scattered to both particles.
 
@@ -900,8 +918,10 @@ def _emit_symmetric_pair_pass(s: _Src, ctx: Ctx, state_args: str, mat_args: str,
     order, up to the end of cell c0 + 1) and in the forward rows (c1 + 1 in 2D; (c1 + 1, c2) and
     (c1 - 1 .. c1 + 1, c2 + 1) in 3D): every unordered pair once.  Writes to j reach the cells of i's slab
     (the cells with i's last coordinate) and of the next slab only, so the slabs of one parity run in
-    parallel without races: even slabs, then odd slabs.  The contributions to a particle arrive in an order
-    that does not depend on the thread count, so the result is the same for any number of threads.
+    parallel without races: even slabs, then odd slabs.  Then, on one thread, each wide particle (not in the
+    cells: sphcore.neighbours) takes its pairs with the narrow particles in the cells its support reaches and
+    with the wide particles after it.  The contributions to a particle arrive in an order that does not
+    depend on the thread count, so the result is the same for any number of threads.
     """
     plan = ctx.plan
     D = plan.dim
@@ -946,17 +966,7 @@ def _emit_symmetric_pair_pass(s: _Src, ctx: Ctx, state_args: str, mat_args: str,
     s("for ki in range(start[c], start[c + 1]):")
     s.indent()
     s("i = order[ki]")
-    for a in C:
-        s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
-    s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]", "mi = m[i]", "vi_ = mi / rhoi")
-    _emit_particle_sums(s, ctx, tname)
-    if plan.variable_h:
-        s("hdi = dhdt[i]")
-    if plan.strength:  # gradv exists with strength only
-        for a in C:
-            for b in C:
-                s(f"l{a}{b} = 0.0")
-    s(*ctx.xsph.pair_particle(ctx))
+    _emit_pair_particle(s, ctx, tname)
     nseg = {1: 1, 2: 2, 3: 5}[D]
     if D == 1:  # one segment: the rest of i's row
         s("ka = ki + 1", "kb = start[xb0]")
@@ -978,12 +988,57 @@ def _emit_symmetric_pair_pass(s: _Src, ctx: Ctx, state_args: str, mat_args: str,
         s.dedent()
     s("for kk in range(ka, kb):")
     s.indent()
-    s("j = order[kk]")
+    s(*_symmetric_pair(ctx, tname))
+    s.dedent(2 if D > 1 else 1)  # kk (and sg)
+    _emit_pair_particle_sums(s, ctx)
+    s.dedent(4)  # ki, c, ts, colour
+    if wide_split(plan):
+        _emit_wide_pairs(s, ctx, tname)
+    # epilogue per particle
+    s("for i in prange(n):")
+    s.indent()
+    s("mi = m[i]", "rhoi = rho[i]", "imi = 1.0 / mi", "drho = drhodt[i]")
+    if plan.variable_h:
+        s("hi = h[i]", "ihi = 1.0 / hi", "omgi = omg[i]")
+    s(*continuity.density_rate(ctx))
+    s("dedt[i] *= imi")
     for a in C:
-        s(f"dx{a} = xi{a} - x[j, {a}]")
-    s("r2 = " + " + ".join(f"dx{a} * dx{a}" for a in C))
-    s(*_pair_h(plan), "if r2 >= SUPPORT * SUPPORT * hij * hij:", "    continue")
-    body = ["count += 1", "nnb[j] += 1", "r = math.sqrt(r2)"] + _inverse_h(plan, D + 1) + ["q = r * ihij"]
+        s(f"dxdt[i, {a}] = " + ctx.xsph.position_rate(ctx, f"v[i, {a}]", a))
+        s(f"dvdt[i, {a}] = dvdt[i, {a}] * imi" + (f" + prm[P_G{a}]" if plan.gravity else ""))
+    for b in ctx.boundaries:
+        s(*b.hold(ctx))
+    s.dedent(2)
+    s("")
+
+
+def _emit_pair_particle(s: _Src, ctx: Ctx, tname: str) -> None:
+    """Particle i's reads and zeroed sums in the symmetric pair pass."""
+    plan = ctx.plan
+    C = ctx.C
+    for a in C:
+        s(f"xi{a} = x[i, {a}]", f"vi{a} = v[i, {a}]")
+    s("hi = h[i]", "ihi = 1.0 / hi", "rhoi = rho[i]", "ci = cs[i]", "mi = m[i]", "vi_ = mi / rhoi")
+    _emit_particle_sums(s, ctx, tname)
+    if plan.variable_h:
+        s("hdi = dhdt[i]")
+    if plan.strength:  # gradv exists with strength only
+        for a in C:
+            for b in C:
+                s(f"l{a}{b} = 0.0")
+    s(*ctx.xsph.pair_particle(ctx))
+
+
+def _symmetric_pair(ctx: Ctx, tname: str, after_j: tuple[str, ...] = ()) -> list[str]:
+    """Candidate j = order[kk] of particle i (then ``after_j``): the cutoff test, then the pair's terms on i's
+    sums and on j."""
+    plan = ctx.plan
+    C = ctx.C
+    D = plan.dim
+    body = ["j = order[kk]", *after_j]
+    body += [f"dx{a} = xi{a} - x[j, {a}]" for a in C]
+    body += ["r2 = " + " + ".join(f"dx{a} * dx{a}" for a in C)]
+    body += _pair_h(plan) + ["if r2 >= SUPPORT * SUPPORT * hij * hij:", "    continue"]
+    body += ["count += 1", "nnb[j] += 1", "r = math.sqrt(r2)"] + _inverse_h(plan, D + 1) + ["q = r * ihij"]
     # q_min of the pairs i visits: each pair once, so the minimum over particles (all that `record` reports) is exact
     body += ["qmin = min(qmin, q)"]
     body += _kernel_gradient(plan)
@@ -1001,10 +1056,13 @@ def _emit_symmetric_pair_pass(s: _Src, ctx: Ctx, state_args: str, mat_args: str,
     if plan.strength:  # gradv exists with strength only
         body += velocity_gradient.pair(ctx)
     body += ctx.xsph.pair(ctx)
-    for line in body:
-        s(line)
-    s.dedent(2 if D > 1 else 1)  # kk (and sg)
-    # particle i's own sums
+    return body
+
+
+def _emit_pair_particle_sums(s: _Src, ctx: Ctx) -> None:
+    """Particle i's own sums onto its rates, after its pairs."""
+    plan = ctx.plan
+    C = ctx.C
     for a in C:
         s(f"dvdt[i, {a}] += acc{a}")
         if plan.xsph:
@@ -1017,22 +1075,51 @@ def _emit_symmetric_pair_pass(s: _Src, ctx: Ctx, state_args: str, mat_args: str,
         for a in C:
             for b in C:
                 s(f"gradv[i, {a}, {b}] += l{a}{b}")
-    s.dedent(4)  # ki, c, ts, colour
-    # epilogue per particle
-    s("for i in prange(n):")
+
+
+def _emit_wide_pairs(s: _Src, ctx: Ctx, tname: str) -> None:
+    """The wide particles' pairs (one thread, after the cells): with the narrow particles in the cells within
+    SUPPORT (h_i + h_j)/2 <= (SUPPORT h_i + cell side)/2 of i, and with the wide particles after it in their
+    range, which is sorted by x_0: up to the first one SUPPORT (h_i + largest wide h)/2 or more ahead along x_0."""
+    D = ctx.plan.dim
+    C = ctx.C
+    s("ntot = " + " * ".join(f"ncell[{a}]" for a in range(3)))
+    s("hwmax = 0.0", "for kw in range(start[ntot], start[ntot + 1]):", "    hwmax = max(hwmax, h[order[kw]])")
+    s("for kw in range(start[ntot], start[ntot + 1]):")
     s.indent()
-    s("mi = m[i]", "rhoi = rho[i]", "imi = 1.0 / mi", "drho = drhodt[i]")
-    if plan.variable_h:
-        s("hi = h[i]", "ihi = 1.0 / hi", "omgi = omg[i]")
-    s(*continuity.density_rate(ctx))
-    s("dedt[i] *= imi")
-    for a in C:
-        s(f"dxdt[i, {a}] = " + ctx.xsph.position_rate(ctx, f"v[i, {a}]", a))
-        s(f"dvdt[i, {a}] = dvdt[i, {a}] * imi" + (f" + prm[P_G{a}]" if plan.gravity else ""))
-    for b in ctx.boundaries:
-        s(*b.hold(ctx))
-    s.dedent(2)
-    s("")
+    s("i = order[kw]")
+    _emit_pair_particle(s, ctx, tname)
+    s("wreach = 0.5 * SUPPORT * (hi + hwmax) * (1.0 + 1e-9)")
+    s("empty = False")
+    for a in C:  # the cells i's support reaches (a hair wider: rounding drops no pair), clamped to the grid
+        s(f"reach = 0.5 * (SUPPORT * hi + size[{a}]) * (1.0 + 1e-9)",
+          f"fa = (xi{a} - reach - lo[{a}]) / size[{a}]", f"fb = (xi{a} + reach - lo[{a}]) / size[{a}]",
+          f"if not (fb >= 0.0 and fa < ncell[{a}]):", "    empty = True",
+          f"ka{a} = int(fa) if fa > 0.0 else 0", f"kb{a} = int(fb) if fb < ncell[{a}] - 1 else ncell[{a}] - 1")
+    s("for sg in range(2):")
+    s.indent()
+    s("if sg == 0:")
+    s.indent()
+    s("if empty:", "    continue")
+    depth = 0
+    for a in reversed(range(1, D)):
+        s(f"for c{a} in range(ka{a}, kb{a} + 1):")
+        s.indent()
+        depth += 1
+    row = {1: "0", 2: "ncell[0] * c1", 3: "ncell[0] * (c1 + ncell[1] * c2)"}[D]
+    s(f"row = {row}")
+    s("for kk in range(start[row + ka0], start[row + kb0 + 1]):")
+    s.indent()
+    s(*_symmetric_pair(ctx, tname))
+    s.dedent(depth + 2)
+    s("else:")
+    s.indent()
+    s("for kk in range(kw + 1, start[ntot + 1]):")
+    s.indent()
+    s(*_symmetric_pair(ctx, tname, ("if x[j, 0] - xi0 >= wreach:", "    break")))
+    s.dedent(3)
+    _emit_pair_particle_sums(s, ctx)
+    s.dedent()
 
 
 def _pair_h(plan: Plan) -> list[str]:

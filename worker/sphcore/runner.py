@@ -23,7 +23,7 @@ import numpy as np
 from . import __version__
 from . import fields as registry
 from .codegen import (H, HISTORY, PRM, TRIPS, P, periodic_bounds, GRID_ARRAYS, has_boundaries, history_columns,
-                      load_plan_module, plan_lock)
+                      load_plan_module, plan_lock, wide_ratio as wide_ratio_of)
 from .physics.eos import EOS_KIND_ID, N_PARAMS as N_EOS_PARAMS, parameter_row as eos_row
 from .physics.fracture import FRACTURE_MODELS
 from .kernels import KERNELS
@@ -154,15 +154,18 @@ class Simulation:
     def call(self, name: str, **given):
         return self.bind(name, **given)()
 
-    def cell_grid(self, x: np.ndarray | None = None) -> dict[str, Any]:
-        """The cell grid of positions ``x`` (the state's by default) as the generated ``rhs`` builds it for the
-        pair passes, by GRID_ARRAYS name."""
-        from .neighbours import build_cells, grid_for
+    def cell_grid(self, x: np.ndarray | None = None, h: np.ndarray | None = None,
+                  wide_ratio: float | None = None) -> dict[str, Any]:
+        """The cell grid of positions ``x`` and smoothing lengths ``h`` (the state's by default) as the generated
+        ``rhs`` builds it for the pair passes, by GRID_ARRAYS name; ``wide_ratio`` replaces the plan's
+        (sphcore.neighbours.grid_h)."""
+        from .neighbours import cell_grid
 
         x = self.arrays["x"] if x is None else x
-        hmax = float(self.arrays["h"].max())
-        lo, size, ncell = grid_for(x, KERNELS[self.plan.kernel].support * hmax, *periodic_bounds(self.arrays["prm"]))
-        return dict(zip(GRID_ARRAYS, build_cells(x, lo, size, ncell) + (ncell,)))
+        h = self.arrays["h"] if h is None else h
+        ratio = wide_ratio_of(self.plan) if wide_ratio is None else wide_ratio
+        grid = cell_grid(x, h, ratio, KERNELS[self.plan.kernel].support, *periodic_bounds(self.arrays["prm"]))
+        return dict(zip(GRID_ARRAYS, grid))
 
     def evaluate(self) -> float:
         """The right-hand side at the current state (fills p, cs, derivatives); returns dt.
@@ -219,7 +222,9 @@ class Simulation:
         largest array twice (the 1e6-particle flaw table: +280 MB of peak).
         """
         a = self.arrays
-        order = self.cell_grid()["order"]
+        # every particle binned (none left aside as wide): the order depends on the positions and the order before
+        # only, not on which particles are wide at this moment, so a resumed run takes the same order
+        order = self.cell_grid(wide_ratio=math.inf)["order"]
         n = self.n
         seq, first = _cycles(order)
         permuted = set()
