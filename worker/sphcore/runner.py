@@ -221,10 +221,14 @@ class Simulation:
         In place (cycle by cycle, one row of scratch) rather than ``arr[order]``: a copy would hold the
         largest array twice (the 1e6-particle flaw table: +280 MB of peak).
         """
+        from .neighbours import build_cells
+
         a = self.arrays
-        # every particle binned (none left aside as wide): the order depends on the positions and the order before
-        # only, not on which particles are wide at this moment, so a resumed run takes the same order
-        order = self.cell_grid(wide_ratio=math.inf)["order"]
+        # the pair passes' cells with every particle in one (the wide ones too, in the cell of their position): the
+        # order depends on the positions and the order before only, not on which particles are wide at this moment,
+        # so a resumed run takes the same order
+        g = self.cell_grid()
+        order = build_cells(a["x"], a["h"], math.inf, g["lo"], g["size"], g["ncell"])[1]
         n = self.n
         seq, first = _cycles(order)
         permuted = set()
