@@ -54,7 +54,7 @@ def test_open_event_streams_do_not_hold_database_connections(live_stack):
 def test_three_broker_restarts_during_a_job_leave_it_on_attempt_1(live_stack):
     """SIGKILL redis-server three times while a job runs (its append-only file keeps the queue): the attempt
     keeps running on its worker, loses no snapshot and redoes no work."""
-    sc = sod(dx=0.0007, t_end=1.0, interval=0.05)  # about 10 s of stepping on one core
+    sc = sod(dx=0.00035, t_end=1.0, interval=0.05)  # about 13 s of stepping on one core
     with live_stack.client(live_stack.admin_token) as c:
         job = submit(c, sc, name="across-broker-restarts")
         t0 = time.monotonic()
