@@ -23,7 +23,10 @@ from sphcore.schema.scenario import merge_overrides
 
 
 def restore(sim, path: str, k: str) -> None:
-    """The full state of snapshot ``k`` of result file ``path`` (a run of the same scenario)."""
+    """The full state of snapshot ``k`` of result file ``path`` (a run of the same scenario).
+
+    The field copy of ``sphcore.runner._restore`` (which takes the last snapshot only), written here with the
+    names older cores have too, because ``ab_checkouts.py`` runs this file against other checkouts' workers."""
     from sphcore.io import ResultReader
     from sphcore.runner import FIELD_ARRAYS, RESTART_FIELDS
 
